@@ -1,21 +1,26 @@
 """pinflex: elastodynamics of parallel kinematic machines on Pinocchio.
 
 The pipeline is ``robot = load(dir)`` -> ``result = modes(robot, pose)``; see
-:func:`load`, :func:`modes`, :func:`assemble_at` and :func:`solve_pose`.
+:func:`load`, :func:`modes`, :func:`assemble_at` and :func:`solve_pose`, and
+``docs/layout.md`` for where each concept lives.
 """
 
-from pinflex.api import Analyzer, assemble_at, modes, stiffness
-from pinflex.bundled import bundled_robots
+__version__ = "0.1.0"
+
+from pinflex.analysis import Analyzer, assemble_at, modes, stiffness
 from pinflex.errors import PinflexError
-from pinflex.maps import MapResult, map  # noqa: A004 - the name users expect
-from pinflex.pose import Target, solve_pose
-from pinflex.result import ModalResult
-from pinflex.robot import Robot, load
+from pinflex.maps.mapping import MapResult, map  # noqa: A004 - the name users expect
+from pinflex.options import Options
+from pinflex.results import ModalResult
+from pinflex.robot.bundled import bundled_robots
+from pinflex.robot.pose import Target, solve_pose
+from pinflex.robot.robot import Robot, load
 
 __all__ = [
     "Analyzer",
     "MapResult",
     "ModalResult",
+    "Options",
     "PinflexError",
     "Robot",
     "Target",
@@ -27,4 +32,3 @@ __all__ = [
     "solve_pose",
     "stiffness",
 ]
-__version__ = "0.1.0"

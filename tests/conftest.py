@@ -3,7 +3,7 @@
 Helpers (plain functions, importable as ``from conftest import ...`` since pytest puts
 this directory on sys.path):
 
-* :func:`straight_beam` builds a one-beam :class:`~pinflex.model.Structure` from the core
+* :func:`straight_beam` builds a one-beam :class:`~pinflex.core.structure.Structure` from the core
   API (no Pinocchio), clamped or pinned by joints and closures.
 * :func:`direction_energy` splits a mode's kinetic energy by displacement direction, to
   pick axial, torsion and bending modes of a 3-D analysis by their shape.
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from pinflex import joints as J  # noqa: N812
-from pinflex.model import GROUND, Attachment, Beam, Joint, RigidBody, Structure
-from pinflex.rigid import Inertia
+from pinflex.core import joints as J  # noqa: N812
+from pinflex.core.inertia import Inertia
+from pinflex.core.structure import GROUND, Attachment, Beam, Joint, RigidBody, Structure
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "robots"
@@ -78,7 +78,7 @@ def straight_beam(section, material, length: float, n: int, support: str = "cant
         joints = [fixed_joint("clamp", GROUND, "beam", o)]
     closures = ()
     if support == "clamped-clamped":
-        from pinflex.model import Closure
+        from pinflex.core.structure import Closure
 
         closures = (Closure("end", Attachment("beam", end), Attachment(GROUND, end), "6d"),)
     rigid = ()

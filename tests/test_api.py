@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "pinflex.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "pinflex", *args], capture_output=True,
                           text=True, timeout=300, cwd=cwd)
 
 

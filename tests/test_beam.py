@@ -3,7 +3,7 @@
 Euler-Bernoulli bending f = (beta L)^2 / (2 pi L^2) sqrt(EI / (rho A)); axial and torsion of
 a fixed-free bar f = (2n-1)/(4L) sqrt(E/rho) (sqrt(G/rho)); cantilever with a tip mass:
 1 + cos(bL) cosh(bL) + mu bL (cos(bL) sinh(bL) - sin(bL) cosh(bL)) = 0, mu = M_t/(rho A L).
-Analyses use the core API (pinflex.model / assembly / modal), no Pinocchio.
+Analyses use the core API (pinflex.core.structure / assembly / modal), no Pinocchio.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import pytest
 from conftest import direction_energy, straight_beam
 from scipy.optimize import brentq
 
-from pinflex import beam as B  # noqa: N812
-from pinflex.assembly import assemble
-from pinflex.modal import solve
-from pinflex.sections import Material, circle, explicit, rectangle
+from pinflex.core.assembly import assemble
+from pinflex.core.elements import beam as B  # noqa: N812
+from pinflex.core.sections import Material, circle, explicit, rectangle
+from pinflex.core.solvers.modal import solve
 
 STEEL = Material.make(E=2.1e11, rho=7800.0, nu=0.3)
 RECT = rectangle(0.04, 0.02)  # width along local y (=world y), height along z
@@ -139,7 +139,7 @@ def test_element_matrices_symmetric_psd_six_rigid_modes(theory, lumped):
     assert np.sum(wk < 1e-9 * wk.max()) == 6  # exactly the six rigid-body motions
     assert np.linalg.eigvalsh(M).min() > 0.0  # positive definite
     # the six rigid-body motions of a free element are in the null space of K
-    from pinflex.joints import rigid_offset
+    from pinflex.core.joints import rigid_offset
 
     G = np.vstack([np.eye(6), rigid_offset(d)])
     assert np.abs(K @ G).max() < 1e-9 * abs(K).max()

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from conftest import direction_energy, fixed_joint, point_mass
 
-from pinflex import joints as J  # noqa: N812
-from pinflex.assembly import assemble
-from pinflex.modal import solve
-from pinflex.model import GROUND, Attachment, Beam, Closure, Joint, RigidBody, Structure
-from pinflex.rigid import Inertia
-from pinflex.sections import Material, circle, explicit, rectangle, tube
+from pinflex.core import joints as J  # noqa: N812
+from pinflex.core.assembly import assemble
+from pinflex.core.inertia import Inertia
+from pinflex.core.sections import Material, circle, explicit, rectangle, tube
+from pinflex.core.solvers.modal import solve
+from pinflex.core.structure import GROUND, Attachment, Beam, Closure, Joint, RigidBody, Structure
 
 Z = np.array([0.0, 0.0, 1.0])
 

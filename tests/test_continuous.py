@@ -1,4 +1,4 @@
-"""Tests of pinflex.continuous: exact dynamic stiffness and the Wittrick-Williams algorithm.
+"""Tests of pinflex.core.elements.continuous: exact dynamic stiffness, Wittrick-Williams.
 
 Closed forms and the SDLL01 values are those of /work/shared/reference/benchmarks.md
 (Euler-Bernoulli, axial and torsion closed forms; VPCS SDLL01 case 1, code_aster sdll01a).
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import pinflex.continuous as cont
-from pinflex.continuous import (
+import pinflex.core.elements.continuous as cont
+from pinflex.core.elements.continuous import (
     clamped_clamped_count,
     clamped_clamped_counts,
     dynamic_stiffness,

@@ -28,7 +28,7 @@ def prrr(tmp_path: Path) -> Path:
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "pinflex.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "pinflex", *args], capture_output=True, text=True, timeout=120
     )
 
 

@@ -10,7 +10,7 @@ import pytest
 from conftest import ROBOTS, THIRD_PARTY
 
 import pinflex
-from pinflex.assembly import dense
+from pinflex.core.assembly import dense
 
 MINE = {"fivebar": "ground", "stewart": "base"}  # robot -> root link
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import pinflex
-from pinflex.export import write_link_superelement
+from pinflex.robot.superelement import write_link_superelement
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 
@@ -107,7 +107,7 @@ def test_bad_superelement_file(tmp_path: Path) -> None:
     pkg = _package(tmp_path, "fivebar")
     np.savez(pkg / "bad.npz", K=np.eye(10), M=np.eye(10))
     _as_superelement(pkg, "distal_1", "bad.npz")
-    proc = subprocess.run([sys.executable, "-m", "pinflex.cli", "modes", str(pkg)],
+    proc = subprocess.run([sys.executable, "-m", "pinflex", "modes", str(pkg)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     line = proc.stderr.strip().splitlines()
@@ -122,6 +122,6 @@ def test_bad_superelement_file(tmp_path: Path) -> None:
     np.savez(pkg / "swapped.npz", K=data["K"][np.ix_(perm, perm)][:, ::-1][::-1],
              M=data["M"])
     _as_superelement(pkg, "distal_1", "swapped.npz")
-    proc = subprocess.run([sys.executable, "-m", "pinflex.cli", "modes", str(pkg)],
+    proc = subprocess.run([sys.executable, "-m", "pinflex", "modes", str(pkg)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "swapped.npz" in proc.stderr, proc.stderr

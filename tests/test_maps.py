@@ -1,4 +1,4 @@
-"""Frequency maps over grids of poses: pinflex.maps, pinflex.grid, pinflex.tracking, the CLI."""
+"""Frequency maps over grids of poses: pinflex.maps (mapping, grid, tracking), the CLI."""
 
 from __future__ import annotations
 
@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 import pinflex
-import pinflex.maps as maps
+import pinflex.maps.mapping as maps
+from pinflex.cli.map import main as map_main
 from pinflex.errors import PinflexError
-from pinflex.grid import parse_grid
-from pinflex.map_cli import main as map_main
-from pinflex.maps import Evaluator, Outcome, Progress
-from pinflex.tracking import ModeTracker, mac_matrix
+from pinflex.maps.grid import parse_grid
+from pinflex.maps.mapping import Evaluator, Outcome, Progress
+from pinflex.maps.tracking import ModeTracker, mac_matrix
 
 _REAL_CALL = Evaluator.__call__
 GRID = {"mot1": np.linspace(-0.2, 0.2, 3), "mot2": np.linspace(-0.2, 0.2, 4)}
@@ -151,7 +151,7 @@ def test_unreachable_everywhere(robot: pinflex.Robot) -> None:
 
 def test_stiffness_entry(robot: pinflex.Robot) -> None:
     if not hasattr(pinflex, "stiffness"):
-        pytest.skip("pinflex.stiffness not available")
+        pytest.skip("pinflex.core.solvers.statics not available")
     res = maps.map(robot, grid={"mot1": [0.0]}, n=2, stiffness_frame="platform",
                    stiffness_entry="z")
     st = pinflex.stiffness(robot, "platform", pose={"mot1": 0.0})

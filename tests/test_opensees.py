@@ -33,9 +33,9 @@ def test_opensees_beam_includes_torsional_inertia():
     tube) to 1e-6, without extra nodal rotational mass."""
     from conftest import direction_energy, straight_beam
 
-    from pinflex.assembly import assemble
-    from pinflex.modal import solve
-    from pinflex.sections import Material, tube
+    from pinflex.core.assembly import assemble
+    from pinflex.core.sections import Material, tube
+    from pinflex.core.solvers.modal import solve
 
     mat = Material.make(E=2.1e11, rho=7800.0, nu=0.3)
     sec = tube(0.03, 0.025)

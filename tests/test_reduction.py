@@ -1,4 +1,4 @@
-"""Tests of pinflex.reduction: Guyan, Craig-Bampton, writing super-elements, fine beams."""
+"""Tests of pinflex.core.reduction: Guyan, Craig-Bampton, writing super-elements, fine beams."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import pytest
 import scipy.linalg
 import scipy.sparse
 
-import pinflex.reduction as red
+import pinflex.core.reduction as red
+from pinflex.core.elements.superelement import load_superelement, read_matrix, rigid_body_modes
+from pinflex.core.reduction import craig_bampton, fine_beam, guyan, write_superelement
 from pinflex.errors import AnalysisError, InputFileError, ModelError
-from pinflex.reduction import craig_bampton, fine_beam, guyan, write_superelement
-from pinflex.superelement import load_superelement, read_matrix, rigid_body_modes
 
 # Rectangular steel section 30 x 12 mm: distinct bending planes.
 B, H = 0.030, 0.012

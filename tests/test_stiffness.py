@@ -1,4 +1,4 @@
-"""pinflex.stiffness against OpenSeesPy static analyses (issue 5, item 1).
+"""pinflex.core.solvers.statics against OpenSeesPy static analyses (issue 5, item 1).
 
 Reference numbers: tests/opensees_static.py builds independent OpenSees models of the
 bundled fivebar and stewart from robots/<name>/make.py (PARAMS, geometry()) and the

@@ -1,4 +1,4 @@
-"""Tests of pinflex.superelement: matrix readers and super-element checks."""
+"""Tests of pinflex.core.elements.superelement: matrix readers and super-element checks."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from pinflex.errors import ConfigError, InputFileError, ModelError
-from pinflex.reduction import fine_beam, guyan, write_superelement
-from pinflex.superelement import (
+from pinflex.core.elements.superelement import (
     check_superelement,
     load_superelement,
     read_matrix,
     rigid_body_modes,
 )
+from pinflex.core.reduction import fine_beam, guyan, write_superelement
+from pinflex.errors import ConfigError, InputFileError, ModelError
 
 DATA = Path(__file__).parent / "data" / "superelement"
 

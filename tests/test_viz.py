@@ -1,4 +1,4 @@
-"""pinflex.viz: mode frames (numerics), HTML page, PNG, meshcat, live server, real browser."""
+"""pinflex.viz.scene: mode frames (numerics), HTML page, PNG, meshcat, live server, real browser."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import pytest
 
 import pinflex
 from pinflex.errors import ConfigError, MissingExtraError
-from pinflex.viz_frames import GAP_FRACTION, hermite_centreline, mode_frames
+from pinflex.viz.frames import GAP_FRACTION, hermite_centreline, mode_frames
 
 ROOT = Path(__file__).resolve().parents[1]
 FIVEBAR = Path("/work/shared/third_party/example-parallel-robots/robots/5bar_linkage")
@@ -140,8 +140,7 @@ def test_html_is_self_contained_and_loops(case, tmp_path: Path) -> None:
 
     import umsgpack
 
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     robot, res = case
     out = viz.write_html(res, 2, tmp_path / "m2.html", robot=robot)
     text = out.read_text()
@@ -160,8 +159,7 @@ def test_html_is_self_contained_and_loops(case, tmp_path: Path) -> None:
 
 
 def test_png_still(case, tmp_path: Path) -> None:
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     robot, res = case
     out = viz.write_png(res, 1, tmp_path / "m1.png", robot=robot)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
@@ -173,8 +171,7 @@ def test_drives_a_pinocchio_meshcat_visualizer(case) -> None:
     import umsgpack
     from pinocchio.visualize import MeshcatVisualizer
 
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     robot, res = case
     try:
         vm = pin.buildGeomFromUrdf(robot.model, str(robot.urdf.path), pin.GeometryType.VISUAL,
@@ -202,8 +199,7 @@ def test_drives_a_pinocchio_meshcat_visualizer(case) -> None:
 
 
 def test_missing_mesh_is_named_and_drawn_as_a_line(case, tmp_path: Path, caplog) -> None:
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     robot, res = case
     text = robot.urdf.path.read_text()
     rigid = next(m for m in res.link_motions(1).values() if m.kind == "rigid")
@@ -226,15 +222,14 @@ def test_missing_mesh_is_named_and_drawn_as_a_line(case, tmp_path: Path, caplog)
 
 
 def test_meshcat_missing_says_how_to_install(monkeypatch) -> None:
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(MissingExtraError, match=re.escape('pip install "pinflex[viz]"')):
         viz._meshcat()
 
 
 def test_cli_view_writes_files_and_rejects_bad_modes(case, tmp_path: Path, capsys) -> None:
-    from pinflex.viz_cli import add_view_parser, run_view
+    from pinflex.cli.view import add_view_parser, run_view
 
     robot, _ = case
     p = argparse.ArgumentParser()
@@ -255,8 +250,7 @@ def test_cli_view_writes_files_and_rejects_bad_modes(case, tmp_path: Path, capsy
 
 
 def test_live_server_listens_on_localhost_only() -> None:
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -306,8 +300,7 @@ def _screenshot(page: Path, out: Path, ms: int) -> np.ndarray:
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs it)")
 def test_page_plays_in_headless_chromium(case, tmp_path: Path) -> None:
-    from pinflex import viz
-
+    from pinflex.viz import scene as viz
     robot, res = case
     page = viz.write_html(res, 1, tmp_path / "m1.html", robot=robot, ghost=False)
     a = _screenshot(page, tmp_path / "a.png", 500)

@@ -1,0 +1,6 @@
+"""``python -m pinflex ...``: the same as the ``pinflex`` command."""
+
+from pinflex.cli.main import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

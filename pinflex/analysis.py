@@ -1,0 +1,266 @@
+"""The pipeline: load -> pose -> structure -> assemble -> solve -> result."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from pinflex._blas import one_blas_thread
+from pinflex.core.assembly import Assembly, assemble
+from pinflex.core.solvers.modal import solve
+from pinflex.core.solvers.statics import Stiffness, frame_stiffness, principal
+from pinflex.core.solvers.wittrick_williams import solve_continuous
+from pinflex.core.structure import Attachment
+from pinflex.errors import ClosureError
+from pinflex.options import JointStiffness, Options, check_count, make_options
+from pinflex.results import ModalResult
+from pinflex.robot.pose import Target, solve_pose
+from pinflex.robot.robot import Robot
+from pinflex.robot.structure import link_body, structure_at
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+
+def assemble_at(
+    robot: Robot,
+    q: FloatArray,
+    formulation: str | None = None,
+    beam: str | None = None,
+    elements: int | None = None,
+    lumped: bool | None = None,
+    stiffness: Mapping[str, JointStiffness] | None = None,
+    reduce: int | None = None,
+    *,
+    options: Options | None = None,
+) -> Assembly:
+    """Assembled K and M of ``robot`` at a configuration ``q`` the caller already has.
+
+    Args:
+        robot: from :func:`pinflex.load`.
+        q: (nq,) Pinocchio configuration with the loops closed (not checked here; use
+            :func:`pinflex.solve_pose` to find one).
+        formulation: shortcut for :attr:`Options.formulation <pinflex.options.Options>`
+            (every shortcut that is not None is applied on top of ``options``).
+        beam: shortcut for ``Options.beam``.
+        elements: shortcut for ``Options.elements``.
+        lumped: shortcut for ``Options.lumped``.
+        stiffness: shortcut for ``Options.stiffness`` (a mapping {joint: value}).
+        reduce: shortcut for ``Options.reduce``.
+        options: the analysis options (default: :class:`~pinflex.options.Options()`).
+
+    Returns:
+        The :class:`~pinflex.core.assembly.Assembly` (``K``, ``M``, ``T``, ...).
+    """
+    opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
+                        lumped=lumped, stiffness=stiffness, reduce=reduce)
+    return _assemble(robot, np.asarray(q, dtype=float), opts)
+
+
+def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
+    return assemble(structure_at(robot, q, opts), opts.formulation)
+
+
+def modes(
+    robot: Robot,
+    pose: str | Mapping[str, float] | Target | None = None,
+    n: int | None = None,
+    formulation: str | None = None,
+    beam: str | None = None,
+    elements: int | None = None,
+    lumped: bool | None = None,
+    stiffness: Mapping[str, JointStiffness] | None = None,
+    reduce: int | None = None,
+    *,
+    options: Options | None = None,
+) -> ModalResult:
+    """Natural frequencies and mode shapes of a robot at a pose.
+
+    Args:
+        robot: from :func:`pinflex.load`.
+        pose: a pose name of flex.toml, a dict {actuated joint: value [m or rad]}, a
+            :class:`~pinflex.robot.pose.Target` (a frame's placement), or None (flex.toml's
+            ``analysis.pose``, else actuated joints at 0).
+        n: number of modes (default: flex.toml's ``analysis.modes``, else 10).
+        formulation: "exact" (joint coordinates kept) or "condensed" (eliminated by
+            strain-energy minimisation, the seed paper's eqs. 11-16 and 19).
+        beam: element kind for every flexible link, or None for flex.toml's.
+        elements: elements per flexible link, or None for flex.toml's.
+        lumped: lumped beam mass instead of consistent.
+        stiffness: extra joint stiffness {joint: [N/m or N m/rad] or "locked"}.
+        reduce: Craig-Bampton reduction of every meshed link onto its attachment nodes
+            with this many fixed-interface modes (fewer DOFs, for speed); None: full mesh.
+        options: the analysis options; the shortcuts above are applied on top.
+
+    Returns:
+        The :class:`~pinflex.results.ModalResult`.
+
+    Raises:
+        PinflexError: bad input, a loop that does not close, nothing elastic.
+    """
+    opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
+                        lumped=lumped, stiffness=stiffness, reduce=reduce)
+    return _modes(robot, pose, n, opts)[0]
+
+
+def _modes(
+    robot: Robot,
+    pose: str | Mapping[str, float] | Target | None,
+    n: int | None,
+    opts: Options,
+    q0: FloatArray | None = None,
+) -> tuple[ModalResult, Assembly]:
+    n_modes = robot.flex.modes if n is None else check_count(n, "number of modes n", 1)
+    with one_blas_thread():  # small dense LAPACK work: one thread is faster (see _blas)
+        p = solve_pose(robot, pose, q0=q0)
+        a = _assemble(robot, p.q, opts)
+        if any(b.kind == "continuous" for b in a.structure.beams):
+            eig = solve_continuous(a, n_modes)
+        else:
+            eig = solve(a.K, a.M, n_modes, a.mechanisms)
+    res = ModalResult(
+        robot=robot.name,
+        pose=p.name,
+        q=p.q,
+        formulation=opts.formulation,
+        frequencies_hz=eig.frequencies_hz,
+        shapes=eig.shapes,
+        assembly=a,
+    )
+    if log.isEnabledFor(logging.INFO):
+        for i, m in enumerate(res.mechanisms):
+            log.info("mechanism mode %d: %s", i + 1, m.describe())
+    return res, a
+
+
+class Analyzer:
+    """Repeated analyses of one robot with fixed options, for maps and optimisation loops.
+
+    What does not change with the pose (the topology, each link's matrices in its own
+    axes, reductions) is built on the first call and reused (cached on the Robot, keyed
+    by value). With ``warm_start`` each pose's loop closure starts from the previous
+    pose's configuration, so neighbouring poses stay on one assembly branch; it is off by
+    default because a robot whose pose the actuators do not determine (the 2-PRRR keeps 3
+    rigid-body dof) would then drift along its free motions and give other numbers than
+    :func:`modes`.
+
+    Args:
+        robot: from :func:`pinflex.load`.
+        n: modes per pose.
+        formulation, beam, elements, lumped, stiffness, reduce: shortcuts for
+            :class:`~pinflex.options.Options` fields, as in :func:`modes`.
+        warm_start: start each loop closure from the previous pose.
+        options: the analysis options; the shortcuts are applied on top.
+    """
+
+    def __init__(self, robot: Robot, n: int | None = None, formulation: str | None = None,
+                 beam: str | None = None, elements: int | None = None,
+                 lumped: bool | None = None,
+                 stiffness: Mapping[str, JointStiffness] | None = None,
+                 reduce: int | None = None, warm_start: bool = False, *,
+                 options: Options | None = None) -> None:
+        self.robot = robot
+        self.n = None if n is None else check_count(n, "number of modes n", 1)
+        self.options = make_options(options, formulation=formulation, beam=beam,
+                                    elements=elements, lumped=lumped, stiffness=stiffness,
+                                    reduce=reduce)
+        self._q: FloatArray | None = None
+        self.warm_start = warm_start
+
+    def modes(self, pose: str | Mapping[str, float] | Target | None = None) -> ModalResult:
+        """Natural frequencies and modes at a pose (see :func:`modes`)."""
+        try:
+            q0 = self._q if self.warm_start else None
+            res, _ = _modes(self.robot, pose, self.n, self.options, q0=q0)
+        except ClosureError:
+            if self._q is None or not self.warm_start:
+                raise
+            res, _ = _modes(self.robot, pose, self.n, self.options)  # from the URDF zero pose
+        self._q = res.q
+        return res
+
+    def stiffness(self, frame: str, pose: str | Mapping[str, float] | Target | None = None
+                  ) -> Stiffness:
+        """Cartesian stiffness of a frame at a pose with this Analyzer's options."""
+        return stiffness(self.robot, frame, pose, options=self.options)
+
+
+def stiffness(
+    robot: Robot,
+    frame: str,
+    pose: str | Mapping[str, float] | Target | None = None,
+    formulation: str | None = None,
+    beam: str | None = None,
+    elements: int | None = None,
+    stiffness: Mapping[str, JointStiffness] | None = None,
+    *,
+    lumped: bool | None = None,
+    reduce: int | None = None,
+    options: Options | None = None,
+) -> Stiffness:
+    """Cartesian stiffness of a frame (the platform, the tool) at a pose.
+
+    Static condensation of the assembled stiffness onto the frame's six displacements,
+    actuators locked (or with their flex.toml stiffness).
+
+    Args:
+        robot: from :func:`pinflex.load`.
+        frame: a Pinocchio frame name (link, joint or fixed-joint frame).
+        pose: as in :func:`modes`.
+        formulation: shortcut for ``Options.formulation``, as in :func:`modes`.
+        beam: shortcut for ``Options.beam``.
+        elements: shortcut for ``Options.elements``.
+        stiffness: shortcut for ``Options.stiffness``.
+        lumped: shortcut for ``Options.lumped``.
+        reduce: shortcut for ``Options.reduce``.
+        options: the analysis options; the shortcuts are applied on top.
+
+    Returns:
+        :class:`~pinflex.core.solvers.statics.Stiffness`, in the frame's axes at its origin,
+        DOF order [x y z rx ry rz], units [N/m, N/rad; N m/m, N m/rad].
+    """
+    opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
+                        lumped=lumped, stiffness=stiffness, reduce=reduce)
+    fid = robot.frame_id(frame, "stiffness frame")
+    with one_blas_thread():
+        p = solve_pose(robot, pose)
+        a = _assemble(robot, p.q, opts)
+        return _stiffness_at(robot, a, p.q, fid, frame, p.name)
+
+
+def stiffness_of(robot: Robot, result: ModalResult, frame: str) -> Stiffness:
+    """Cartesian stiffness of a frame from a modal analysis already done (its pose and model).
+
+    Args:
+        robot: the robot the result is of.
+        result: from :func:`modes` or :meth:`Analyzer.modes`.
+        frame: a Pinocchio frame name.
+    """
+    fid = robot.frame_id(frame, "stiffness frame")
+    with one_blas_thread():
+        return _stiffness_at(robot, result.assembly, result.q, fid, frame, result.pose)
+
+
+def _stiffness_at(robot: Robot, a: Assembly, q: FloatArray, fid: int, frame: str,
+                  pose_name: str) -> Stiffness:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    M = data.oMf[fid]
+    body = structure_body(robot, robot.frame_link[frame], a)
+    Kc, Cc, V = frame_stiffness(a, Attachment(body, M.translation.copy()), M.rotation)
+    return Stiffness(frame, pose_name, q, Kc, Cc, V, principal(Cc[:3, :3]), principal(Cc[3:, 3:]))
+
+
+def structure_body(robot: Robot, link: str, a: Assembly) -> str:
+    """Name of the structural body that URDF ``link`` belongs to in an assembly."""
+    s = a.structure
+    if link in {b.name for b in s.beams}:
+        return link
+    for r in s.rigid:
+        if link == r.name or link in {p.name for p in r.parts}:
+            return r.name
+    return link_body(robot, link)

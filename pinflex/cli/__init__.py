@@ -1,0 +1,5 @@
+"""The ``pinflex`` command: one module per sub-command, wired in :mod:`pinflex.cli.main`."""
+
+from pinflex.cli.main import main
+
+__all__ = ["main"]

@@ -1,0 +1,1 @@
+"""Link elements: two-node beams, exact continuous members, super-element checks."""

@@ -1,0 +1,227 @@
+"""Materials and beam cross-sections.
+
+A :class:`Material` holds the elastic constants and density; a :class:`Section` holds the
+geometric properties of a beam's cross-section in its local axes (see
+:mod:`pinflex.core.elements.beam`
+for the axis convention: ``Iy`` is about local y, ``Iz`` about local z; a rectangle's
+``width`` lies along local y, its ``height`` along local z).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pinflex.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic linear-elastic material.
+
+    Attributes:
+        E: Young's modulus [Pa].
+        G: shear modulus [Pa].
+        rho: density [kg/m^3].
+        name: label used in messages.
+    """
+
+    E: float
+    G: float
+    rho: float
+    name: str = "material"
+
+    @property
+    def nu(self) -> float:
+        """Poisson's ratio [-] implied by ``E`` and ``G``."""
+        return self.E / (2.0 * self.G) - 1.0
+
+    @staticmethod
+    def make(
+        E: float,
+        rho: float,
+        G: float | None = None,
+        nu: float | None = None,
+        name: str = "material",
+    ) -> Material:
+        """Build a material from ``E``, ``rho`` and one of ``G`` or ``nu``, validating values.
+
+        Args:
+            E: Young's modulus [Pa], > 0.
+            rho: density [kg/m^3], > 0.
+            G: shear modulus [Pa], > 0 (or give ``nu``).
+            nu: Poisson's ratio [-], in (-1, 0.5] (used when ``G`` is absent).
+            name: label used in error messages (e.g. ``"materials.steel"``).
+
+        Raises:
+            ConfigError: a value is missing, not a number, zero or negative.
+        """
+        _positive(E, f"{name}.E", "[Pa]")
+        _positive(rho, f"{name}.rho", "[kg/m^3]")
+        if G is None:
+            if nu is None:
+                raise ConfigError(f"{name}: give G [Pa] or nu [-] (neither is set)")
+            if not isinstance(nu, (int, float)) or not -1.0 < float(nu) <= 0.5:
+                raise ConfigError(f"{name}.nu = {nu!r} is not a Poisson ratio in (-1, 0.5]")
+            G = float(E) / (2.0 * (1.0 + float(nu)))
+        _positive(G, f"{name}.G", "[Pa]")
+        return Material(E=float(E), G=float(G), rho=float(rho), name=name)
+
+
+@dataclass(frozen=True)
+class Section:
+    """Properties of a beam cross-section, in the beam's local axes.
+
+    Attributes:
+        A: area [m^2].
+        Iy: second moment of area about local y [m^4] (bending in the local x-z plane).
+        Iz: second moment of area about local z [m^4] (bending in the local x-y plane).
+        J: torsion constant [m^4] (St-Venant; the torsional *inertia* uses Iy + Iz).
+        ky: shear-area factor along local y [-] (None: from the shape, Cowper's formula).
+        kz: shear-area factor along local z [-].
+        shape: "circle", "tube", "rectangle" or "explicit".
+        dims: the shape's dimensions [m], e.g. (radius,) or (outer, inner) or (width, height).
+    """
+
+    A: float
+    Iy: float
+    Iz: float
+    J: float
+    ky: float | None = None
+    kz: float | None = None
+    shape: str = "explicit"
+    dims: tuple[float, ...] = ()
+
+    def shear_factors(self, nu: float) -> tuple[float, float]:
+        """Shear-area factors (ky, kz) [-], from the shape (Cowper 1966) when not given.
+
+        Args:
+            nu: Poisson's ratio of the material [-].
+        """
+        if self.ky is not None and self.kz is not None:
+            return self.ky, self.kz
+        if self.shape == "circle":
+            k = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
+        elif self.shape == "tube":
+            m = self.dims[1] / self.dims[0]
+            m2 = (1.0 + m * m) ** 2
+            k = 6.0 * (1.0 + nu) * m2 / ((7.0 + 6.0 * nu) * m2 + (20.0 + 12.0 * nu) * m * m)
+        elif self.shape == "rectangle":
+            k = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
+        else:
+            k = 5.0 / 6.0
+        return (self.ky if self.ky is not None else k, self.kz if self.kz is not None else k)
+
+
+def circle(radius: float, where: str = "section") -> Section:
+    """Solid circular section of the given radius [m]."""
+    r = _positive(radius, f"{where}.radius", "[m]")
+    inertia = math.pi * r**4 / 4.0
+    return Section(math.pi * r * r, inertia, inertia, 2.0 * inertia, shape="circle", dims=(r,))
+
+
+def tube(outer_radius: float, inner_radius: float, where: str = "section") -> Section:
+    """Circular tube with outer and inner radii [m] (inner < outer)."""
+    ro = _positive(outer_radius, f"{where}.outer_radius", "[m]")
+    ri = float(inner_radius)
+    if not isinstance(inner_radius, (int, float)) or ri < 0.0 or ri >= ro:
+        raise ConfigError(
+            f"{where}.inner_radius = {inner_radius!r} must be >= 0 and < outer_radius = {ro}"
+        )
+    inertia = math.pi * (ro**4 - ri**4) / 4.0
+    return Section(
+        math.pi * (ro * ro - ri * ri), inertia, inertia, 2.0 * inertia, shape="tube", dims=(ro, ri)
+    )
+
+
+def rectangle(width: float, height: float, where: str = "section") -> Section:
+    """Solid rectangle: ``width`` [m] along local y, ``height`` [m] along local z."""
+    b = _positive(width, f"{where}.width", "[m]")
+    h = _positive(height, f"{where}.height", "[m]")
+    long, short = max(b, h), min(b, h)
+    J = long * short**3 * (1.0 / 3.0 - 0.21 * short / long * (1.0 - short**4 / (12.0 * long**4)))
+    return Section(
+        b * h, b * h**3 / 12.0, h * b**3 / 12.0, J, shape="rectangle", dims=(b, h)
+    )
+
+
+def explicit(
+    A: float,
+    Iy: float,
+    Iz: float,
+    J: float,
+    ky: float | None = None,
+    kz: float | None = None,
+    where: str = "section",
+) -> Section:
+    """A section given by its properties [m^2, m^4] and optional shear factors [-]."""
+    vals = [_positive(v, f"{where}.{k}", u) for k, v, u in
+            (("A", A, "[m^2]"), ("Iy", Iy, "[m^4]"), ("Iz", Iz, "[m^4]"), ("J", J, "[m^4]"))]
+    for key, k in (("ky", ky), ("kz", kz)):
+        if k is not None:
+            _positive(k, f"{where}.{key}", "[-]")
+    return Section(vals[0], vals[1], vals[2], vals[3], ky=ky, kz=kz, shape="explicit")
+
+
+SHAPES = ("circle", "tube", "rectangle")
+
+
+def section_from_dict(spec: dict[str, object], where: str) -> Section:
+    """Build a section from a flex.toml table.
+
+    Args:
+        spec: ``{"shape": "circle", "radius": ..}``, ``{"shape": "tube", "outer_radius": ..,
+            "inner_radius": ..}``, ``{"shape": "rectangle", "width": .., "height": ..}`` or
+            explicit ``{"A": .., "Iy": .., "Iz": .., "J": .., "ky": .., "kz": ..}``.
+        where: the key path used in error messages, e.g. ``"flex.toml: links.arm.section"``.
+
+    Raises:
+        ConfigError: unknown shape, missing or non-positive dimension, unknown key.
+    """
+    shape = spec.get("shape")
+    if shape is None:
+        allowed = {"A", "Iy", "Iz", "J", "ky", "kz"}
+        _known_keys(spec, allowed, where)
+        missing = [k for k in ("A", "Iy", "Iz", "J") if k not in spec]
+        if missing:
+            raise ConfigError(
+                f"{where}: missing {', '.join(missing)} (give shape = "
+                f"{' | '.join(SHAPES)} or the explicit values A, Iy, Iz, J)"
+            )
+        return explicit(
+            spec["A"], spec["Iy"], spec["Iz"], spec["J"],  # type: ignore[arg-type]
+            spec.get("ky"), spec.get("kz"), where=where,  # type: ignore[arg-type]
+        )
+    needs = {"circle": ("radius",), "tube": ("outer_radius", "inner_radius"),
+             "rectangle": ("width", "height")}
+    if shape not in needs:
+        raise ConfigError(f"{where}.shape = {shape!r} is unknown; valid: {', '.join(SHAPES)}")
+    _known_keys(spec, {"shape", *needs[str(shape)], "ky", "kz"}, where)
+    for key in needs[str(shape)]:
+        if key not in spec:
+            raise ConfigError(f"{where}: shape {shape!r} needs {key} [m]")
+    args = [spec[k] for k in needs[str(shape)]]
+    build = {"circle": circle, "tube": tube, "rectangle": rectangle}[str(shape)]
+    sec = build(*args, where=where)  # type: ignore[operator]
+    if "ky" in spec or "kz" in spec:
+        from dataclasses import replace
+
+        sec = replace(sec, ky=spec.get("ky", sec.ky), kz=spec.get("kz", sec.kz))
+    return sec
+
+
+def _known_keys(spec: dict[str, object], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key {unknown[0]!r}; valid keys: {', '.join(sorted(allowed))}"
+        )
+
+
+def _positive(value: object, where: str, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} = {value!r} is not a number {unit}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ConfigError(f"{where} = {value!r} must be > 0 {unit}")
+    return v

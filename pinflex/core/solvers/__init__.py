@@ -1,0 +1,1 @@
+"""Solvers: the modal eigenproblem, the Wittrick-Williams count, static condensation."""

@@ -1,0 +1,177 @@
+"""Modal analysis: natural frequencies and mass-normalised mode shapes of ``K q = w^2 M q``.
+
+Zero-stiffness motions (mechanisms) are known beforehand from the kinematic rank test of
+:mod:`pinflex.core.assembly`; with ``r`` of them the solver computes ``n + r`` eigenpairs and
+drops the ``r`` zero ones, so no threshold on small frequencies is ever used. Motions
+with neither stiffness nor mass (a massless part free to spin) are projected out first.
+
+Small models use ``scipy.linalg.eigh`` on the lowest subset; large ones use
+``scipy.sparse.linalg.eigsh`` in shift-invert mode.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from pinflex.errors import AnalysisError
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+DENSE_MAX = 1500
+
+
+@dataclass(frozen=True)
+class Eigen:
+    """Eigenpairs of the elastic modes.
+
+    Attributes:
+        omega2: (n,) squared circular frequencies [rad^2/s^2], ascending.
+        shapes: (n_q, n) mass-normalised mode shapes.
+        n_mechanisms: number of zero-stiffness motions dropped.
+    """
+
+    omega2: FloatArray
+    shapes: FloatArray
+    n_mechanisms: int
+
+    @property
+    def frequencies_hz(self) -> FloatArray:
+        """Natural frequencies [Hz]."""
+        return np.sqrt(np.clip(self.omega2, 0.0, None)) / (2.0 * np.pi)
+
+
+def solve(
+    K: sp.spmatrix | FloatArray,
+    M: sp.spmatrix | FloatArray,
+    n: int,
+    mechanisms: FloatArray | None = None,
+    dense_max: int = DENSE_MAX,
+) -> Eigen:
+    """Lowest ``n`` elastic eigenpairs.
+
+    Args:
+        K: (N, N) symmetric positive semi-definite stiffness.
+        M: (N, N) symmetric positive semi-definite mass.
+        n: number of elastic modes wanted (fewer are returned if the model has fewer).
+        mechanisms: (N, r) basis of the null space of ``K`` (zero-stiffness motions).
+        dense_max: largest N solved with dense LAPACK.
+
+    Raises:
+        AnalysisError: the model has no elastic mode, or a mass-less motion.
+    """
+    N_dof = K.shape[0]
+    mech = np.zeros((N_dof, 0)) if mechanisms is None else mechanisms
+    r = mech.shape[1]
+    if N_dof - r <= 0:
+        raise AnalysisError("the model has no elastic mode: every motion is a mechanism")
+    if N_dof <= dense_max:
+        Kd = cast(sp.spmatrix, K).toarray() if sp.issparse(K) else np.asarray(K)
+        Md = cast(sp.spmatrix, M).toarray() if sp.issparse(M) else np.asarray(M)
+        sc = _scaling(Kd, Md)
+        Kd = Kd * sc[:, None] * sc[None, :]
+        Md = Md * sc[:, None] * sc[None, :]
+        mech = mech / sc[:, None]
+        basis = None
+        if r:
+            # Solve on the M-orthogonal complement of the mechanisms (motions with no mass
+            # are simply removed): the elastic spectrum exactly, with no zero eigenvalue.
+            massive, massless = _split_massless(Md, mech)
+            C = np.hstack([Md @ massive, massless])
+            Qf, _ = sla.qr(C, mode="full")
+            basis = Qf[:, C.shape[1] :]
+            Kd = basis.T @ Kd @ basis
+            Md = basis.T @ Md @ basis
+        n = min(n, Kd.shape[0])
+        w, V = _dense(0.5 * (Kd + Kd.T), 0.5 * (Md + Md.T), n)
+        if basis is not None:
+            V = basis @ V
+        return Eigen(w, V * sc[:, None], r)
+    n = min(n, N_dof - r)
+    _, massless = _split_massless(M, mech) if r else (None, np.zeros((N_dof, 0)))
+    if massless.shape[1]:
+        raise AnalysisError(
+            "a part with no mass can move freely (a mass-less mechanism): give it mass or "
+            "lock the joint"
+        )
+    w, V = _sparse(K, M, n + r)
+    if r and w[r - 1] > 1e-6 * abs(w[r]):
+        log.warning("the %d dropped zero-stiffness eigenvalue(s) are not zero (%.3g)", r, w[r - 1])
+    return Eigen(w[r:], V[:, r:], r)
+
+
+def _split_massless(M: sp.spmatrix | FloatArray, mech: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Split a mechanism basis into motions that carry mass and motions that do not."""
+    Q, _ = np.linalg.qr(mech)
+    Mq = Q.T @ (M @ Q)
+    Mq = 0.5 * (Mq + Mq.T)
+    mu, U = np.linalg.eigh(Mq)
+    scale = max(float(abs(M.diagonal()).max()), 1e-300)
+    massless = mu <= 1e-12 * scale
+    return Q @ U[:, ~massless], Q @ U[:, massless]
+
+
+def _scaling(K: FloatArray, M: FloatArray) -> FloatArray:
+    """Symmetric diagonal scaling to a unit mass diagonal.
+
+    Robots mix tonne platforms with gram parts, metres with radians: scaling keeps
+    LAPACK's accuracy on the low modes.
+    """
+    dm, dk = np.abs(np.diag(M)), np.abs(np.diag(K))
+    d = np.where(dm > 1e-14 * max(dm.max(), 1e-300), dm,
+                 np.where(dk > 0, dk / max(dk.max(), 1e-300), 1.0))
+    return 1.0 / np.sqrt(d)
+
+
+def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
+    """Lowest ``k`` eigenpairs, computed as the largest of ``M v = mu (K + s M) v``.
+
+    Factoring the stiffness rather than the mass (what shift-invert Lanczos does) makes
+    the low frequencies accurate relative to themselves, not to the highest frequency of
+    the model: with a 654-tonne part on gram-scale beam nodes, the direct form lost four
+    digits on mode 1, this one keeps them. It also accepts a singular mass.
+    """
+    N = K.shape[0]
+    k = min(k, N)
+    s = 0.0
+    for _ in range(3):
+        try:
+            mu, V = sla.eigh(M, K + s * M, subset_by_index=[N - k, N - 1], driver="gvx")
+            break
+        except np.linalg.LinAlgError:
+            s = _shift(K, M) if s == 0.0 else 1e3 * s
+    else:
+        raise AnalysisError(
+            "the stiffness and mass matrices are both singular in some direction: a part "
+            "with no mass can move freely (give it mass or lock the joint)"
+        )
+    mu, V = mu[::-1], V[:, ::-1]
+    keep = mu > 1e-14 * max(float(mu.max()), 1e-300)
+    w = 1.0 / mu[keep] - s
+    V = V[:, keep]
+    V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))
+    return w, V
+
+
+def _shift(K: FloatArray | sp.spmatrix, M: FloatArray | sp.spmatrix) -> float:
+    kd = abs(K.diagonal()).max()
+    md = abs(M.diagonal()).max()
+    return float(1e-6 * kd / md) if md > 0 else 1.0
+
+
+def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int) -> tuple[FloatArray, FloatArray]:
+    s = _shift(K, M)
+    try:
+        w, V = spla.eigsh(sp.csc_matrix(K), k=k, M=sp.csc_matrix(M), sigma=-s, which="LM")
+    except (RuntimeError, spla.ArpackNoConvergence) as exc:
+        raise AnalysisError(f"the sparse eigensolver failed: {exc}") from exc
+    order = np.argsort(w)
+    return w[order], V[:, order]

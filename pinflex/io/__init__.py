@@ -1,0 +1,1 @@
+"""File formats: robot packages (flex.toml, robot.yaml), URDF facts, matrix files."""

@@ -1,0 +1,151 @@
+"""Map executors: the poses of a job in this process, in worker processes, or on Dask.
+
+Each executor yields one :class:`~pinflex.maps.job.Outcome` per pose, in the order of the
+poses given. The worker entry functions (:func:`_worker_init`, :func:`_pool_chunk`,
+:func:`_dask_chunk`) stay at module level here because worker processes and Dask workers
+find them by module path; each worker keeps one :class:`~pinflex.maps.job.Evaluator` per job.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from pinflex.errors import ConfigError, MissingExtraError, PinflexError
+from pinflex.maps.job import Evaluator, Job, Outcome
+
+# worker side: one Evaluator per process and job
+_WORKERS: dict[str, Evaluator] = {}
+
+
+def _worker_init(job: Job) -> None:
+    _WORKERS.clear()
+    _WORKERS[job.key] = Evaluator(job)
+
+
+def _pool_chunk(chunk: Sequence[int]) -> list[Outcome]:
+    ev = next(iter(_WORKERS.values()))
+    return [ev(i) for i in chunk]
+
+
+def _dask_chunk(job: Job, chunk: Sequence[int]) -> list[Outcome]:
+    ev = _WORKERS.get(job.key)
+    if ev is None:
+        ev = _WORKERS[job.key] = Evaluator(job)
+    return [ev(i) for i in chunk]
+
+
+# ----------------------------------------------------------------------------- executors
+
+
+def _chunks(todo: Sequence[int], size: int) -> list[list[int]]:
+    return [list(todo[i : i + size]) for i in range(0, len(todo), size)]
+
+
+def _run_inprocess(job: Job, todo: Sequence[int], ev: Evaluator | None) -> Iterator[Outcome]:
+    ev = ev or Evaluator(job)
+    for i in todo:
+        yield ev(i)
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """Spawned workers inherit the environment: one BLAS thread each."""
+    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    old = {k: os.environ.get(k) for k in names}
+    for k in names:
+        os.environ[k] = "1"
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _run_pool(job: Job, todo: Sequence[int], processes: int, chunk: int) -> Iterator[Outcome]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    # Linux: fork (the workers start with pinflex and the robot already loaded, in
+    # milliseconds instead of ~0.7 s, and scripts need no __main__ guard); elsewhere spawn.
+    # PINFLEX_MP_START=spawn|fork|forkserver overrides.
+    default = "fork" if sys.platform.startswith("linux") else "spawn"
+    ctx = multiprocessing.get_context(os.environ.get("PINFLEX_MP_START", default))
+    with _one_blas_thread():
+        pool = ProcessPoolExecutor(processes, mp_context=ctx, initializer=_worker_init,
+                                   initargs=(job,))
+    try:
+        for outs in pool.map(_pool_chunk, _chunks(todo, chunk)):
+            yield from outs
+    except BrokenProcessPool as exc:
+        raise PinflexError(f"a map worker process died ({exc}); with spawned processes "
+                           f"(not Linux), put the map under `if __name__ == \"__main__\":`"
+                           ) from None
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def dask_client(scheduler: str, processes: int = 1, timeout: float = 5.0) -> Any:
+    """Connect to Dask: a new LocalCluster for "local", else the scheduler at an address.
+
+    Raises:
+        MissingExtraError: dask.distributed is not installed.
+        PinflexError: no scheduler answers at the address within ``timeout`` [s].
+
+    """
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise MissingExtraError(
+            f"--scheduler {scheduler}: Dask is not installed: pip install \"dask[distributed]\""
+        ) from None
+    if scheduler == "local":
+        with _one_blas_thread():
+            cluster = LocalCluster(n_workers=processes if processes > 1 else None,
+                                   threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        return Client(cluster)
+    if "://" not in scheduler:
+        raise ConfigError(f"--scheduler {scheduler!r}: give 'local' or an address such as "
+                          f"tcp://host:8786")
+    try:
+        return Client(scheduler, timeout=f"{timeout}s")
+    except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError...
+        msg = " ".join(str(exc).split())[:200]
+        raise PinflexError(f"--scheduler {scheduler}: no Dask scheduler answers at this "
+                           f"address within {timeout:g} s ({type(exc).__name__}: {msg})") from None
+
+
+def _run_dask(job: Job, todo: Sequence[int], client: Any, chunk: int) -> Iterator[Outcome]:
+    from dask.distributed import as_completed
+
+    job_f = client.scatter(job, broadcast=True)
+    chunks = _chunks(todo, chunk)
+    futs = [client.submit(_dask_chunk, job_f, c, pure=False) for c in chunks]
+    pos = {f.key: i for i, f in enumerate(futs)}
+    ready: dict[int, list[Outcome]] = {}
+    nxt = 0
+    try:
+        for fut in as_completed(futs):
+            ready[pos[fut.key]] = fut.result()
+            while nxt in ready:
+                yield from ready.pop(nxt)
+                nxt += 1
+    finally:
+        client.cancel([f for f in futs if not f.done()])
+
+
+def _close_client(client: Any) -> None:
+    cluster = getattr(client, "cluster", None)
+    with contextlib.suppress(Exception):
+        client.close()
+    if cluster is not None:
+        with contextlib.suppress(Exception):
+            cluster.close()

@@ -1,0 +1,132 @@
+"""The analysis options: one frozen, hashable object that travels through the pipeline.
+
+Every entry point (:func:`pinflex.modes`, :func:`pinflex.stiffness`,
+:func:`pinflex.assemble_at`, :class:`pinflex.Analyzer`, :func:`pinflex.map`, the command
+line) takes ``options=``; the keyword shortcuts users already call
+(``modes(robot, beam="continuous")``) build one with :meth:`Options.merged`. The values are
+validated once, here, with the same rules as flex.toml.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from pinflex.core.assembly import FORMULATIONS
+from pinflex.errors import ConfigError
+from pinflex.io.package import BEAMS
+
+LOCKED = "locked"
+
+JointStiffness = float | str  # [N/m or N m/rad], or "locked"
+
+
+def check_count(value: object, what: str, minimum: int) -> int:
+    """A whole number >= ``minimum`` (bool refused), or a ConfigError naming ``what``.
+
+    Args:
+        value: the value given (flex.toml, a keyword, a command-line option).
+        what: how the user wrote the key, e.g. ``"--elements"`` or ``"links.arm.elements"``.
+        minimum: the smallest valid value.
+    """
+    ok = isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(value, float) and value.is_integer():
+        ok, value = True, int(value)
+    if not ok or int(value) < minimum:  # type: ignore[call-overload]
+        raise ConfigError(f"{what} = {value!r} must be a whole number >= {minimum}")
+    return int(value)  # type: ignore[call-overload]
+
+
+def check_stiffness(joint: str, value: object, what: str = "stiffness") -> JointStiffness:
+    """A joint stiffness: a finite number >= 0 [N/m or N m/rad] or ``"locked"``.
+
+    0 means no stiffness (the joint is free), never locked.
+    """
+    if value == LOCKED:
+        return LOCKED
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{what} of joint {joint!r} = {value!r} must be a number >= 0 "
+                          f"[N/m or N m/rad] or \"locked\"")
+    v = float(value)
+    if not math.isfinite(v) or v < 0:
+        raise ConfigError(f"{what} of joint {joint!r} = {value!r} must be a finite number >= 0 "
+                          f"[N/m or N m/rad] or \"locked\"")
+    return v
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to analyse: per-call overrides of flex.toml.
+
+    Attributes:
+        formulation: ``"exact"`` (passive joint coordinates kept) or ``"condensed"``
+            (eliminated by strain-energy minimisation, the seed paper's eqs. 11-16, 19).
+        beam: element kind for every flexible link (one of :data:`BEAMS`), or None for
+            flex.toml's.
+        elements: two-node elements per flexible link (>= 1), or None for flex.toml's.
+        lumped: lumped instead of consistent beam mass.
+        stiffness: extra joint stiffness, ``((joint, value), ...)`` sorted by joint; a value
+            is [N/m or N m/rad] or ``"locked"``. Built from a mapping by :meth:`merged`.
+        reduce: Craig-Bampton reduction of every meshed flexible link onto its attachment
+            nodes keeping this many fixed-interface modes (0: Guyan); None: the full mesh.
+    """
+
+    formulation: str = "exact"
+    beam: str | None = None
+    elements: int | None = None
+    lumped: bool = False
+    stiffness: tuple[tuple[str, JointStiffness], ...] = field(default=())
+    reduce: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ConfigError(f"formulation {self.formulation!r} is unknown; valid: "
+                              f"{', '.join(FORMULATIONS)}")
+        if self.beam is not None and self.beam not in BEAMS:
+            raise ConfigError(f"beam {self.beam!r} is unknown; valid: {', '.join(BEAMS)}")
+        if self.elements is not None:
+            object.__setattr__(self, "elements", check_count(self.elements, "elements", 1))
+        if self.reduce is not None:
+            object.__setattr__(self, "reduce", check_count(self.reduce, "reduce", 0))
+        if not isinstance(self.lumped, bool):
+            raise ConfigError(f"lumped = {self.lumped!r} must be true or false")
+        st = self.stiffness
+        items = st.items() if isinstance(st, Mapping) else st
+        try:
+            pairs = tuple(sorted((str(j), check_stiffness(str(j), v)) for j, v in items))
+        except (TypeError, ValueError) as e:
+            raise ConfigError(f"stiffness = {st!r} must map joint names to stiffness "
+                              f"values") from e
+        object.__setattr__(self, "stiffness", pairs)
+
+    @property
+    def joint_stiffness(self) -> dict[str, JointStiffness]:
+        """The extra joint stiffness as a dict {joint: [N/m or N m/rad] or "locked"}."""
+        return dict(self.stiffness)
+
+    def merged(self, **shortcuts: Any) -> Options:
+        """These options with the keyword shortcuts that are not None applied on top.
+
+        Args:
+            **shortcuts: any field of :class:`Options`; ``stiffness`` may be a mapping.
+
+        Raises:
+            ConfigError: an unknown keyword (naming the valid ones) or an invalid value.
+        """
+        names = {f.name for f in fields(self)}
+        unknown = sorted(set(shortcuts) - names)
+        if unknown:
+            raise ConfigError(f"unknown option {unknown[0]!r}; valid: {', '.join(sorted(names))}")
+        given = {k: v for k, v in shortcuts.items() if v is not None}
+        if "stiffness" in given:
+            given["stiffness"] = {**self.joint_stiffness, **dict(given["stiffness"])}
+        return replace(self, **given) if given else self
+
+
+def make_options(options: Options | None = None, **shortcuts: Any) -> Options:
+    """``options`` (or the defaults) with the keyword shortcuts that are not None on top."""
+    if options is not None and not isinstance(options, Options):
+        raise ConfigError(f"options = {options!r} must be a pinflex.Options")
+    return (options or Options()).merged(**shortcuts)

@@ -1,0 +1,248 @@
+"""The result of a modal analysis, and the energy bookkeeping per link."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pinflex.core.assembly import Assembly
+from pinflex.core.structure import GROUND
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """A zero-stiffness motion.
+
+    Attributes:
+        joints: joints that move in it, largest first.
+        bodies: bodies that move, largest first.
+    """
+
+    joints: tuple[str, ...]
+    bodies: tuple[str, ...]
+
+    def describe(self) -> str:
+        """One line for people."""
+        return (f"joints {', '.join(self.joints) or '-'} move; "
+                f"bodies {', '.join(self.bodies) or '-'}")
+
+
+@dataclass(frozen=True)
+class LinkMotion:
+    """The modal displacement of one body.
+
+    Attributes:
+        body: body name (a flexible link, or a rigid body named after its top link).
+        kind: "beam" or "rigid".
+        points: (m, 3) world positions [m]: the beam nodes, or the rigid body's reference.
+        displacements: (m, 6) [ux uy uz rx ry rz] at those points (mass-normalised mode).
+        links: URDF links that move with it.
+    """
+
+    body: str
+    kind: str
+    points: FloatArray
+    displacements: FloatArray
+    links: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Natural frequencies and modes of a robot at a pose.
+
+    Attributes:
+        robot: robot name.
+        pose: pose name.
+        q: (nq,) Pinocchio configuration of the pose.
+        formulation: "exact" or "condensed".
+        frequencies_hz: (n,) natural frequencies [Hz], ascending (elastic modes only).
+        shapes: (dofs, n) mass-normalised mode shapes in generalised coordinates.
+        assembly: the assembled model (K, M, DOF map ``T``).
+    """
+
+    robot: str
+    pose: str
+    q: FloatArray
+    formulation: str
+    frequencies_hz: FloatArray
+    shapes: FloatArray
+    assembly: Assembly = field(repr=False)
+
+    @property
+    def n_mechanisms(self) -> int:
+        """Number of zero-stiffness motions (from the rank test; not in ``frequencies_hz``)."""
+        return int(self.assembly.mechanisms.shape[1])
+
+    @cached_property
+    def mechanisms(self) -> tuple[Mechanism, ...]:
+        """The zero-stiffness motions, with the joints and bodies that move (on use)."""
+        return describe_mechanisms(self.assembly)
+
+    @cached_property
+    def _energies(self) -> tuple[tuple[dict[str, float], ...], tuple[dict[str, float], ...]]:
+        strain, kinetic = energies(self.assembly, self.shapes)
+        return tuple(strain), tuple(kinetic)
+
+    @property
+    def strain_energy(self) -> tuple[dict[str, float], ...]:
+        """Per mode, {link or sprung joint: fraction of the strain energy} (computed on use)."""
+        return self._energies[0]
+
+    @property
+    def kinetic_energy(self) -> tuple[dict[str, float], ...]:
+        """Per mode, {link: fraction of the kinetic energy} (computed on use)."""
+        return self._energies[1]
+
+    @property
+    def dofs(self) -> int:
+        """Number of generalised coordinates."""
+        return self.assembly.n
+
+    def raw(self, mode: int) -> FloatArray:
+        """Raw displacements (every beam node, rigid body and joint coordinate) of a mode.
+
+        Args:
+            mode: mode number, 1-based as in the table and the CLI.
+        """
+        return np.asarray(self.assembly.T @ self.shapes[:, self._col(mode)])
+
+    def _col(self, mode: int) -> int:
+        n = self.frequencies_hz.size
+        if not 1 <= mode <= n:
+            from pinflex.errors import ConfigError
+
+            raise ConfigError(f"mode {mode} does not exist: this analysis has modes 1 to {n}")
+        return mode - 1
+
+    def link_motions(self, mode: int) -> dict[str, LinkMotion]:
+        """Displacement of every body in a mode (1-based), for drawing and checks."""
+        x = self.raw(mode)
+        a = self.assembly
+        s, lay = a.structure, a.layout
+        out = {}
+        for b in s.beams:
+            o = lay.beam_offset[b.name]
+            d = x[o : o + 6 * b.nodes.shape[0]].reshape(-1, 6)
+            out[b.name] = LinkMotion(b.name, "beam", b.nodes, d, (b.name,))
+        for r in s.rigid:
+            o = lay.rigid_offset[r.name]
+            links = tuple(p.name for p in r.parts) or (r.name,)
+            out[r.name] = LinkMotion(r.name, "rigid", r.reference[None, :], x[o : o + 6][None, :],
+                                     links)
+        return out
+
+    def joint_coordinates(self, mode: int) -> dict[str, FloatArray]:
+        """Joint coordinates theta of a mode (1-based) [rad or m], per joint."""
+        x = self.raw(mode)
+        lay = self.assembly.layout
+        return {j.name: x[lay.joint_offset[j.name] : lay.joint_offset[j.name] + j.dof]
+                for j in self.assembly.structure.joints if j.dof}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of the spec (robot, pose, formulation, dofs, frequencies, modes)."""
+        return {
+            "robot": self.robot,
+            "pose": self.pose,
+            "formulation": self.formulation,
+            "dofs": self.dofs,
+            "frequencies_hz": [float(f) for f in self.frequencies_hz],
+            "modes": [
+                {
+                    "index": i + 1,
+                    "frequency_hz": float(f),
+                    "strain_energy": {k: round(v, 6) for k, v in self.strain_energy[i].items()},
+                    "kinetic_energy": {k: round(v, 6) for k, v in self.kinetic_energy[i].items()},
+                }
+                for i, f in enumerate(self.frequencies_hz)
+            ],
+            "mechanism_modes": self.n_mechanisms,
+            "mechanisms": [
+                {"joints": list(m.joints), "bodies": list(m.bodies)} for m in self.mechanisms
+            ],
+        }
+
+
+def energies(
+    a: Assembly, shapes: FloatArray
+) -> tuple[list[dict[str, float]], list[dict[str, float]]]:
+    """Strain and kinetic energy fractions per link (and sprung joint) of each mode.
+
+    Args:
+        a: the assembly.
+        shapes: (dofs, n) mode shapes.
+
+    Returns:
+        (strain, kinetic): one dict per mode, fractions summing to 1.
+    """
+    X = np.asarray(a.T @ shapes)  # (n_raw, n)
+    s, lay = a.structure, a.layout
+    n = shapes.shape[1]
+    strain: list[dict[str, float]] = [dict() for _ in range(n)]
+    kinetic: list[dict[str, float]] = [dict() for _ in range(n)]
+    for b in s.beams:
+        bm = a.beam_mats[b.name]
+        o = lay.beam_offset[b.name]
+        xb = X[o : o + b.size]
+        se = 0.5 * np.einsum("in,ij,jn->n", xb, bm.K, xb)
+        ke = 0.5 * np.einsum("in,ij,jn->n", xb, bm.M, xb)
+        for k in range(n):
+            strain[k][b.name] = float(se[k])
+            kinetic[k][b.name] = float(ke[k])
+    for r in s.rigid:
+        o = lay.rigid_offset[r.name]
+        xr = X[o : o + 6]
+        for p in r.parts:
+            Mp = p.at(r.reference)
+            ke = 0.5 * np.einsum("in,ij,jn->n", xr, Mp, xr)
+            for k in range(n):
+                kinetic[k][p.name] = kinetic[k].get(p.name, 0.0) + float(ke[k])
+    for j in s.joints:
+        if j.dof and np.any(j.stiffness > 0):
+            o = lay.joint_offset[j.name]
+            th = X[o : o + j.dof]
+            se = 0.5 * np.einsum("in,i,in->n", th, j.stiffness, th)
+            for k in range(n):
+                strain[k][j.name] = float(se[k])
+    for k in range(n):
+        for d in (strain[k], kinetic[k]):
+            tot = sum(d.values())
+            for key in list(d):
+                d[key] = d[key] / tot if tot > 0 else 0.0
+    return strain, kinetic
+
+
+def describe_mechanisms(a: Assembly) -> tuple[Mechanism, ...]:
+    """Name the joints and bodies that move in each zero-stiffness motion."""
+    s = a.structure
+    out = []
+    N = a.mechanism_theta
+    if N.size == 0:
+        return ()
+    Q, _ = np.linalg.qr(N)
+    X = np.asarray(a.T @ a.mechanisms) if a.mechanisms.size else np.zeros((0, 0))
+    for k in range(Q.shape[1]):
+        v = Q[:, k]
+        big = np.abs(v) > 1e-3 * np.abs(v).max()
+        names: list[str] = []
+        for (ji, _), on in zip(a.free_coords, big, strict=True):
+            if on and s.joints[ji].name not in names:
+                names.append(s.joints[ji].name)
+        bodies: list[tuple[float, str]] = []
+        if X.size:
+            x = X[:, min(k, X.shape[1] - 1)]
+            for b in s.beams:
+                o = a.layout.beam_offset[b.name]
+                bodies.append((float(np.abs(x[o : o + 6 * b.nodes.shape[0]]).max()), b.name))
+            for r in s.rigid:
+                o = a.layout.rigid_offset[r.name]
+                bodies.append((float(np.abs(x[o : o + 6]).max()), r.name))
+        top = max((v for v, _ in bodies), default=0.0)
+        moving = tuple(n for v, n in sorted(bodies, reverse=True) if v > 1e-6 * top and n != GROUND)
+        out.append(Mechanism(tuple(names), moving))
+    return tuple(out)

@@ -1,0 +1,242 @@
+"""Loading a robot package with Pinocchio: URDF + robot.yaml + flex.toml -> :class:`Robot`.
+
+This is the adapter between the user's files and the numerical core: Pinocchio builds the
+kinematic tree (frames, joint placements and motion subspaces); :mod:`pinflex.io.urdf` adds
+the per-link facts Pinocchio merges away; :mod:`pinflex.io.package` reads the side files.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pinocchio as pin
+
+from pinflex.errors import ConfigError, InputFileError, ModelError
+from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
+from pinflex.io.urdf import UrdfInfo, read_urdf
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A loaded robot package.
+
+    Attributes:
+        name: robot name (the package directory's name, or the URDF's).
+        urdf: per-link URDF data.
+        model: the Pinocchio model of the kinematic tree.
+        closures: loop closures and actuation.
+        flex: flex.toml contents.
+        frame_link: Pinocchio frame name -> the URDF link it moves with.
+        package_dir: directory holding the files (for meshes), or None.
+        frame_ids: cache of frame indices by name (filled on use).
+        cache: pose-independent results (topology, link-local beams), filled on use.
+    """
+
+    name: str
+    urdf: UrdfInfo
+    model: pin.Model
+    closures: Closures
+    flex: FlexConfig
+    frame_link: dict[str, str]
+    package_dir: Path | None
+    frame_ids: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
+    cache: dict[object, object] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def actuated(self) -> tuple[str, ...]:
+        """Names of the actuated joints."""
+        return self.closures.actuated
+
+    def joint_id(self, name: str) -> int:
+        """Pinocchio joint index of a (non-fixed) URDF joint."""
+        if not self.model.existJointName(name):
+            raise ModelError(f"joint {name!r} is not a moving joint of {self.urdf.path.name}")
+        return int(self.model.getJointId(name))
+
+    def frame_id(self, name: str, where: str) -> int:
+        """Pinocchio frame index of a frame name, preferring a joint over a link of that name.
+
+        Raises:
+            ModelError: unknown frame, naming where it was asked for.
+        """
+        cache = self.frame_ids
+        if name in cache:
+            return cache[name]
+        for ftype in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT, pin.FrameType.BODY,
+                      pin.FrameType.OP_FRAME):
+            if self.model.existFrame(name, ftype):
+                cache[name] = int(self.model.getFrameId(name, ftype))
+                return cache[name]
+        near = sorted(self.frame_link)[:8]
+        raise ModelError(
+            f"{where}: frame {name!r} is not in {self.urdf.path.name} (frames include: "
+            f"{', '.join(near)}, ...)"
+        )
+
+
+def _resolve(
+    path: Path, closures: Path | None, flex: Path | dict | None
+) -> tuple[Path, Path | None, Path | dict | None, str, Path]:
+    if path.is_dir():
+        urdf = path / "robot.urdf"
+        if not urdf.is_file():
+            cands = sorted(path.glob("*.urdf"))
+            if len(cands) != 1:
+                raise InputFileError(f"{path}: no robot.urdf in this directory")
+            urdf = cands[0]
+        if closures is None and (path / "robot.yaml").is_file():
+            closures = path / "robot.yaml"
+        if flex is None and (path / "flex.toml").is_file():
+            flex = path / "flex.toml"
+        return urdf, closures, flex, path.name, path
+    if not path.exists():
+        raise InputFileError(f"{path}: no such robot directory or URDF file")
+    return path, closures, flex, path.stem, path.parent
+
+
+def load(
+    path: str | Path,
+    closures: str | Path | None = None,
+    flex: str | Path | dict[str, Any] | None = None,
+) -> Robot:
+    """Load a robot package.
+
+    Args:
+        path: a robot directory (robot.urdf, robot.yaml, flex.toml), a URDF file, or the
+            name of a bundled robot (see :func:`pinflex.bundled_robots`).
+        closures: robot.yaml path (default: the one in the directory, if any).
+        flex: flex.toml path or an equivalent dict (default: the one in the directory).
+
+    Returns:
+        The :class:`Robot`.
+
+    Raises:
+        PinflexError: a missing file, a malformed file, an unknown name.
+    """
+    from pinflex.robot.bundled import find_bundled
+
+    p = Path(path)
+    if not (p / "robot.urdf").is_file() and not p.is_file():
+        b = find_bundled(str(path))  # a bundled robot's name (unless a package is here)
+        if b is not None:
+            p = b
+    urdf_path, cl_path, flex_src, name, pkg = _resolve(
+        p,
+        Path(closures) if closures else None,
+        Path(flex) if isinstance(flex, (str, Path)) else flex,
+    )
+    info = read_urdf(urdf_path)
+    cl = read_closures(cl_path)
+    fx = read_flex(flex_src)
+    try:
+        model = pin.buildModelFromUrdf(str(urdf_path))
+    except (RuntimeError, ValueError) as exc:
+        raise InputFileError(f"{urdf_path}: Pinocchio cannot read it ({exc})") from exc
+    if cl.replace:
+        model = _replace_joints(model, cl.replace, cl.source)
+    frame_link = _frame_links(model, info)
+    robot = Robot(name, info, model, cl, fx, frame_link, pkg)
+    _check_names(robot)
+    return robot
+
+
+def _frame_links(model: pin.Model, info: UrdfInfo) -> dict[str, str]:
+    """Map every frame to the URDF link it moves with (a joint's frame: its child link)."""
+    child_of: dict[int, str] = {}
+    for _fid, f in enumerate(model.frames):
+        if f.type == pin.FrameType.BODY:
+            child_of.setdefault(int(f.parentFrame), f.name)
+    out: dict[str, str] = {}
+    for fid, f in enumerate(model.frames):
+        if f.type == pin.FrameType.BODY:
+            out.setdefault(f.name, f.name)
+        elif f.type in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT):
+            if fid in child_of:
+                out.setdefault(f.name, child_of[fid])
+            elif fid == 0:
+                out.setdefault(f.name, info.root)
+        else:
+            g = f
+            while g.type not in (pin.FrameType.BODY,) and g.parentFrame != 0:
+                g = model.frames[g.parentFrame]
+            out.setdefault(f.name, g.name if g.type == pin.FrameType.BODY else info.root)
+    out["universe"] = info.root
+    return out
+
+
+def _check_names(r: Robot) -> None:
+    cl, fx = r.closures, r.flex
+    for a, b, _ in cl.pairs:
+        for n in (a, b):
+            r.frame_id(n, f"{cl.source}: closed_loop [{a}, {b}]")
+    for m in cl.actuated:
+        if not r.model.existJointName(m):
+            raise ConfigError(
+                f"{cl.source}: name_mot {m!r} is not a moving joint of {r.urdf.path.name}"
+            )
+    moving = [n for n in r.model.names[1:]]
+    for ln in fx.links:
+        if ln not in r.urdf.links:
+            raise ConfigError(
+                f"{fx.source}: links.{ln}: no link {ln!r} in {r.urdf.path.name} "
+                f"(links: {', '.join(list(r.urdf.links)[:10])})"
+            )
+        if ln == r.urdf.root and not fx.links[ln].rigid:
+            raise ConfigError(
+                f"{fx.source}: links.{ln} is the root link (the ground): it cannot be flexible"
+            )
+    for jn in fx.actuators:
+        if jn not in cl.actuated:
+            raise ConfigError(
+                f"{fx.source}: actuators.{jn} is not an actuated joint "
+                f"(name_mot: {', '.join(cl.actuated) or 'none'})"
+            )
+    for jn in fx.joint_stiffness:
+        if jn not in moving:
+            raise ConfigError(
+                f"{fx.source}: joints.{jn}: no moving joint {jn!r} in {r.urdf.path.name}"
+            )
+        if jn in cl.actuated:
+            raise ConfigError(f"{fx.source}: joints.{jn} is actuated: set it under [actuators]")
+    for pn, vals in fx.poses.items():
+        for jn in vals:
+            if jn not in cl.actuated:
+                raise ConfigError(
+                    f"{fx.source}: poses.{pn}.{jn} is not an actuated joint "
+                    f"(name_mot: {', '.join(cl.actuated) or 'none'})"
+                )
+
+
+_REPLACEMENTS = {
+    "SPHERICAL": pin.JointModelSpherical,
+    "FREEFLYER": pin.JointModelFreeFlyer,
+    "PLANAR": pin.JointModelPlanar,
+    "TRANSLATION": pin.JointModelTranslation,
+}
+
+
+def _replace_joints(model: pin.Model, replace: dict[str, str], source: str) -> pin.Model:
+    """Rebuild the model with some joints replaced (``joint_name`` / ``joint_type``)."""
+    for jn, jt in replace.items():
+        if not model.existJointName(jn):
+            raise ConfigError(f"{source}: joint_name {jn!r} is not a moving joint of the URDF")
+        if jt not in _REPLACEMENTS:
+            raise ConfigError(
+                f"{source}: joint_type {jt!r} is unknown; valid: {', '.join(_REPLACEMENTS)}"
+            )
+    new = pin.Model()
+    new.name = model.name
+    for i in range(1, model.njoints):
+        name = model.names[i]
+        jm = _REPLACEMENTS[replace[name]]() if name in replace else model.joints[i]
+        jid = new.addJoint(model.parents[i], jm, model.jointPlacements[i], name)
+        new.appendBodyToJoint(jid, model.inertias[i], pin.SE3.Identity())
+    for f in list(model.frames)[1:]:
+        new.addFrame(pin.Frame(f.name, f.parentJoint, f.parentFrame, f.placement, f.type,
+                               pin.Inertia.Zero()), False)
+    return new

@@ -1,0 +1,616 @@
+"""What a mode looks like, frame by frame: placements and bent centrelines (numpy only).
+
+:func:`mode_frames` turns one mode of a :class:`~pinflex.results.ModalResult` into an
+animation that any renderer can play: for every URDF visual geometry of a rigid link a
+4x4 world placement per frame, and for every flexible link its bent centreline per frame.
+
+* A rigid body's modal displacement ``u = [t, r]`` at its reference point ``p`` becomes the
+  finite motion ``x -> p + s t + exp(s [r]x) (x - p)`` with ``s = amplitude * sin(phase)``:
+  the rotation is a proper rotation (Rodrigues), whose first-order part is the mode's
+  ``t + r x (x - p)``.
+* A URDF link moves with the body that contains it (a rigid group of links joined by
+  fixed joints); a link that is in no body (the massless middle of a compound joint) moves
+  with the closest body above it in the URDF tree, or stays put if that is the ground.
+* A flexible link is drawn along its beam's element shape functions: cubic Hermite for the
+  transverse displacement (node translations and slopes ``r x e``), linear for the axial
+  one. At the nodes the drawn displacement is exactly ``s`` times the mode vector.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from pinflex.errors import ConfigError
+from pinflex.io.urdf import rpy_matrix
+
+if TYPE_CHECKING:
+    from pinflex.core.structure import Beam
+    from pinflex.results import LinkMotion, ModalResult
+    from pinflex.robot.robot import Robot
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+VISIBLE_FRACTION = 0.10  # default: largest displacement = this fraction of the robot's size
+MAX_ROTATION = 0.35  # [rad] default amplitude never rotates a body by more than this
+# A proper rotation of a rigid body departs from the linear mode at second order, so its
+# joints with beams (whose nodes move linearly) open by about (s r)^2 R / 2: the default
+# amplitude keeps that gap below this fraction of the robot's size.
+GAP_FRACTION = 0.003
+GREY = (0.62, 0.64, 0.68, 1.0)
+
+
+@dataclass(frozen=True)
+class Visual:
+    """One URDF ``<visual>`` of a link.
+
+    Attributes:
+        name: unique name, ``"<link>_<k>"``.
+        link: URDF link it belongs to.
+        kind: "box", "cylinder", "sphere", "mesh" or "line" (a link whose mesh is missing).
+        size: box (x, y, z); cylinder (radius, length); sphere (radius,); mesh scale
+            (sx, sy, sz); line () [m].
+        origin: (4, 4) placement in the link frame.
+        rgba: colour, from the URDF material or grey.
+        mesh: resolved mesh file (kind "mesh").
+        points: (k, 3) polyline in the link frame [m] (kind "line").
+
+    """
+
+    name: str
+    link: str
+    kind: str
+    size: tuple[float, ...]
+    origin: FloatArray
+    rgba: tuple[float, float, float, float] = GREY
+    mesh: Path | None = None
+    points: FloatArray | None = None
+
+    def extent_points(self) -> FloatArray:
+        """(k, 3) points of the geometry's bounding box in the link frame [m]."""
+        if self.kind == "box":
+            h = 0.5 * np.array(self.size)
+        elif self.kind == "cylinder":
+            h = np.array([self.size[0], self.size[0], 0.5 * self.size[1]])
+        elif self.kind == "sphere":
+            h = np.full(3, self.size[0])
+        elif self.kind == "line" and self.points is not None:
+            return np.asarray(self.points)
+        elif self.kind == "mesh" and self.mesh is not None:
+            b = mesh_bounds(self.mesh)
+            if b is None:
+                return np.asarray(self.origin[None, :3, 3])
+            lo, hi = b[0] * np.array(self.size), b[1] * np.array(self.size)
+            c = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+            pts = lo + c * (hi - lo)
+            return np.asarray(pts @ self.origin[:3, :3].T + self.origin[:3, 3])
+        else:
+            h = np.zeros(3)
+        c = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * h
+        return np.asarray(c @ self.origin[:3, :3].T + self.origin[:3, 3])
+
+
+@dataclass(frozen=True)
+class BeamDrawing:
+    """How a flexible link is drawn.
+
+    Attributes:
+        name: link name.
+        shape: "cylinder" (dims = (radius,)) or "box" (dims = (width along local y,
+            height along local z)) [m].
+        dims: section size for drawing [m].
+        axes: (3, 3) rows = local x, y, z of the beam at rest (world coordinates).
+        samples: centreline points per element (the nodes are every ``samples``-th point).
+        rgba: colour.
+
+    """
+
+    name: str
+    shape: str
+    dims: tuple[float, ...]
+    axes: FloatArray
+    samples: int
+    rgba: tuple[float, float, float, float] = (0.90, 0.45, 0.10, 1.0)
+
+
+@dataclass(frozen=True)
+class Frames:
+    """One mode as an animation (every array's first axis is the frame).
+
+    Attributes:
+        robot: robot name.
+        pose: pose name.
+        mode: mode number (1-based).
+        frequency_hz: its natural frequency [Hz].
+        amplitude: factor applied to the mass-normalised mode shape.
+        phases: (n,) phase of each frame [rad]; frame i is at ``2 pi i / n``.
+        scale: (n,) ``amplitude * sin(phase)``.
+        visuals: the URDF visuals of the rigid links (flexible links' visuals excluded).
+        rest: {visual name: (4, 4)} world placement of each visual at the pose.
+        placements: {visual name: (n, 4, 4)} world placement per frame.
+        link_rest: {link: (4, 4)} Pinocchio BODY frame of every non-flexible link at the pose.
+        link_placements: {link: (n, 4, 4)} that frame per frame.
+        beams: {flexible link: BeamDrawing}.
+        rest_centrelines: {flexible link: (k, 3)} undeformed centreline [m].
+        centrelines: {flexible link: (n, k, 3)} bent centreline per frame [m].
+        rigid: {rigid body: (n, 4, 4)} world-to-world motion ``x -> T x`` per frame.
+        beam_nodes: {flexible link: (n, m, 4, 4)} motion of each beam node's cross-section.
+        size: the robot's size (bounding-box diagonal at rest) [m].
+        max_displacement: largest drawn displacement [m].
+        warnings: messages about what could not be drawn as described (missing meshes).
+
+    """
+
+    robot: str
+    pose: str
+    mode: int
+    frequency_hz: float
+    amplitude: float
+    phases: FloatArray
+    scale: FloatArray
+    visuals: tuple[Visual, ...]
+    rest: dict[str, FloatArray]
+    placements: dict[str, FloatArray]
+    link_rest: dict[str, FloatArray]
+    link_placements: dict[str, FloatArray]
+    beams: dict[str, BeamDrawing]
+    rest_centrelines: dict[str, FloatArray]
+    centrelines: dict[str, FloatArray]
+    rigid: dict[str, FloatArray]
+    beam_nodes: dict[str, FloatArray]
+    size: float
+    max_displacement: float
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return int(self.phases.size)
+
+    @property
+    def title(self) -> str:
+        """``"<robot>: mode k, f Hz"`` for page titles and plots."""
+        return f"{self.robot}: mode {self.mode}, {self.frequency_hz:.4g} Hz"
+
+    def moved(self, body: str, point: FloatArray) -> FloatArray:
+        """Where a point carried by a body is drawn in each frame.
+
+        Args:
+            body: a rigid body or flexible link name (as in ``result.link_motions``), or
+                "ground".
+            point: (3,) world position at rest [m]; on a beam it is carried by the nearest
+                node's cross-section.
+
+        Returns:
+            (n, 3) positions [m].
+
+        """
+        x = np.append(np.asarray(point, dtype=float), 1.0)
+        if body in self.rigid:
+            return np.asarray((self.rigid[body] @ x)[:, :3])
+        if body in self.beam_nodes:
+            nodes = self.rest_centrelines[body][:: self.beams[body].samples]
+            i = int(np.argmin(np.linalg.norm(nodes - x[:3], axis=1)))
+            return np.asarray((self.beam_nodes[body][:, i] @ x)[:, :3])
+        return np.repeat(x[None, :3], self.n_frames, axis=0)
+
+
+# ---------------------------------------------------------------- URDF visuals
+
+
+def mesh_bounds(path: Path) -> tuple[FloatArray, FloatArray] | None:
+    """(min, max) corners of a mesh file's vertices [file units], or None if unreadable.
+
+    Reads STL (binary or ASCII) and OBJ directly; other formats through ``trimesh`` if
+    it is installed.
+    """
+    try:
+        ext = path.suffix.lower()
+        if ext == ".stl":
+            raw = path.read_bytes()
+            if raw[:5] == b"solid" and b"facet" in raw[:400]:
+                v = np.array([ln.split()[1:4] for ln in raw.decode("ascii", "replace").splitlines()
+                              if ln.strip().startswith("vertex")], dtype=float)
+            else:
+                n = int(np.frombuffer(raw[80:84], dtype="<u4")[0])
+                rec = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+                v = np.frombuffer(raw[84:84 + 50 * n], dtype=rec)["v"].reshape(-1, 3)
+        elif ext == ".obj":
+            v = np.array([ln.split()[1:4] for ln in path.read_text("utf-8", "replace").splitlines()
+                          if ln.startswith("v ")], dtype=float)
+        else:
+            import trimesh
+
+            b = trimesh.load(str(path), force="mesh").bounds
+            return np.asarray(b[0], dtype=float), np.asarray(b[1], dtype=float)
+    except Exception:  # an unreadable mesh only loses its extent in the size estimate
+        return None
+    if v.size == 0:
+        return None
+    return v.min(0).astype(float), v.max(0).astype(float)
+
+
+def resolve_mesh(filename: str, urdf_path: Path, package_dir: Path | None) -> Path | None:
+    """Find a URDF mesh file: ``package://NAME/rest``, ``file://``, absolute or relative.
+
+    ``package://NAME/rest`` is looked up as ``DIR/rest``, ``DIR/NAME/rest`` and
+    ``ANCESTOR/NAME/rest`` for the robot directory ``DIR`` and its ancestors.
+
+    Returns:
+        The existing file, or None.
+
+    """
+    base = package_dir or urdf_path.parent
+    cands: list[Path] = []
+    if filename.startswith("package://"):
+        rest = filename[len("package://"):]
+        pkg, _, rel = rest.partition("/")
+        cands += [base / rel, base / pkg / rel, urdf_path.parent / rel]
+        cands += [a / pkg / rel for a in base.resolve().parents]
+        cands += [a / rel for a in base.resolve().parents if a.name == pkg]
+    elif filename.startswith("file://"):
+        cands.append(Path(filename[len("file://"):]))
+    else:
+        p = Path(filename)
+        cands += [p] if p.is_absolute() else [urdf_path.parent / p, base / p]
+    return next((c for c in cands if c.is_file()), None)
+
+
+def _vec(text: str | None, n: int, default: float) -> FloatArray:
+    if not text:
+        return np.full(n, default)
+    try:
+        v = np.array([float(t) for t in text.split()])
+    except ValueError:
+        return np.full(n, default)
+    return v if v.size == n else np.full(n, default)
+
+
+def _rgba(text: str | None) -> tuple[float, float, float, float]:
+    r, g, b, a = (float(x) for x in _vec(text, 4, 1.0))
+    return r, g, b, a
+
+
+def _origin(el: ET.Element | None) -> FloatArray:
+    H = np.eye(4)
+    if el is not None:
+        H[:3, 3] = _vec(el.get("xyz"), 3, 0.0)
+        H[:3, :3] = rpy_matrix(_vec(el.get("rpy"), 3, 0.0))
+    return H
+
+
+def read_visuals(
+    urdf_path: Path, package_dir: Path | None
+) -> tuple[dict[str, list[Visual]], list[str]]:
+    """Read every link's ``<visual>`` elements (primitives and meshes).
+
+    A mesh that cannot be found is reported in the returned warnings and replaced by a
+    "line" visual from the link's origin to its child joints.
+
+    Args:
+        urdf_path: the URDF file.
+        package_dir: directory to resolve ``package://`` paths from (default: the URDF's).
+
+    Returns:
+        ({link: visuals}, warnings).
+
+    """
+    root = ET.parse(urdf_path).getroot()
+    colours: dict[str, tuple[float, float, float, float]] = {}
+    for m in root.findall("material"):
+        c = m.find("color")
+        if c is not None and m.get("name"):
+            colours[m.get("name", "")] = _rgba(c.get("rgba"))
+    kids: dict[str, list[FloatArray]] = {}
+    for j in root.findall("joint"):
+        p = j.find("parent")
+        if p is not None:
+            kids.setdefault(p.get("link", ""), []).append(_origin(j.find("origin"))[:3, 3])
+    out: dict[str, list[Visual]] = {}
+    warnings: list[str] = []
+    for link in root.findall("link"):
+        ln = link.get("name", "")
+        vis: list[Visual] = []
+        for k, v in enumerate(link.findall("visual")):
+            geo = v.find("geometry")
+            if geo is None or len(geo) == 0:
+                continue
+            g = geo[0]
+            H = _origin(v.find("origin"))
+            rgba = GREY
+            mat = v.find("material")
+            if mat is not None:
+                c = mat.find("color")
+                if c is not None:
+                    rgba = _rgba(c.get("rgba"))
+                elif mat.get("name") in colours:
+                    rgba = colours[mat.get("name", "")]
+            name = f"{ln}_{k}"
+            if g.tag == "box":
+                vis.append(Visual(name, ln, "box", tuple(_vec(g.get("size"), 3, 0.0)), H, rgba))
+            elif g.tag == "cylinder":
+                size = (float(g.get("radius", "0")), float(g.get("length", "0")))
+                vis.append(Visual(name, ln, "cylinder", size, H, rgba))
+            elif g.tag == "sphere":
+                vis.append(Visual(name, ln, "sphere", (float(g.get("radius", "0")),), H, rgba))
+            elif g.tag == "mesh":
+                fn = g.get("filename", "")
+                path = resolve_mesh(fn, urdf_path, package_dir)
+                if path is None:
+                    msg = f"{urdf_path.name}: link {ln!r}: mesh {fn!r} not found; drawn as a line"
+                    warnings.append(msg)
+                    log.warning(msg)
+                    pts = np.array([np.zeros(3), H[:3, 3], *kids.get(ln, [])])
+                    vis.append(Visual(name, ln, "line", (), np.eye(4), rgba, None, pts))
+                else:
+                    scale = tuple(_vec(g.get("scale"), 3, 1.0))
+                    vis.append(Visual(name, ln, "mesh", scale, H, rgba, path))
+        if vis:
+            out[ln] = vis
+    return out, warnings
+
+
+# ---------------------------------------------------------------- kinematics of a mode
+
+
+def rigid_motion(p: FloatArray, u: FloatArray, s: FloatArray) -> FloatArray:
+    """World-to-world motions of a body displaced by ``s * u`` at point ``p``.
+
+    Args:
+        p: (3,) reference point [m].
+        u: (6,) [tx ty tz rx ry rz] displacement at ``p`` (world axes).
+        s: (n,) scale of each frame.
+
+    Returns:
+        (n, 4, 4) ``T`` with ``x' = T x``: rotation ``exp3(s r)`` about ``p``, then ``s t``.
+
+    """
+    T = np.tile(np.eye(4), (s.size, 1, 1))
+    for i, si in enumerate(s):
+        R = pin.exp3(si * u[3:])
+        T[i, :3, :3] = R
+        T[i, :3, 3] = p + si * u[:3] - R @ p
+    return T
+
+
+def hermite_centreline(nodes: FloatArray, disp: FloatArray, s: float, samples: int) -> FloatArray:
+    """Centreline of a beam bent by ``s`` times its nodal displacements.
+
+    Per element of axis ``e`` and length ``L``: the axial displacement is linear, the
+    transverse one cubic Hermite with end slopes ``r x e`` (the Euler-Bernoulli shape
+    functions in both bending planes, written without local axes).
+
+    Args:
+        nodes: (m, 3) node positions at rest [m] (a straight line).
+        disp: (m, 6) nodal displacements [ux uy uz rx ry rz] (world axes).
+        s: scale.
+        samples: points per element.
+
+    Returns:
+        ((m - 1) * samples + 1, 3) points [m]; node i is point ``i * samples``.
+
+    """
+    xi = np.linspace(0.0, 1.0, samples + 1)[:-1]
+    h1 = 1 - 3 * xi**2 + 2 * xi**3
+    h2 = xi - 2 * xi**2 + xi**3
+    h3 = 3 * xi**2 - 2 * xi**3
+    h4 = -(xi**2) + xi**3
+    out = []
+    for a in range(nodes.shape[0] - 1):
+        x1, x2 = nodes[a], nodes[a + 1]
+        L = float(np.linalg.norm(x2 - x1))
+        e = (x2 - x1) / L
+        t1, t2 = s * disp[a, :3], s * disp[a + 1, :3]
+        r1, r2 = s * disp[a, 3:], s * disp[a + 1, 3:]
+        a1, a2 = t1 @ e, t2 @ e
+        w1, w2 = t1 - a1 * e, t2 - a2 * e
+        q1, q2 = np.cross(r1, e), np.cross(r2, e)
+        pos = x1[None] + (xi * L)[:, None] * e[None]
+        pos += ((1 - xi) * a1 + xi * a2)[:, None] * e[None]
+        pos += h1[:, None] * w1 + (h2 * L)[:, None] * q1 + h3[:, None] * w2 + (h4 * L)[:, None] * q2
+        out.append(pos)
+    out.append((nodes[-1] + s * disp[-1, :3])[None])
+    return np.vstack(out)
+
+
+def _beam_drawing(beam: Beam, samples: int) -> BeamDrawing:
+    from pinflex.core.elements.beam import local_axes
+
+    sec = beam.section
+    ends = beam.nodes[:1], beam.nodes[-1:]
+    R = local_axes(ends[0], ends[1], np.stack([beam.z_ref, beam.x_ref])[None])[0]
+    if sec.shape == "rectangle" and len(sec.dims) == 2:
+        return BeamDrawing(beam.name, "box", tuple(sec.dims), R, samples)
+    if sec.shape in ("circle", "tube") and sec.dims:
+        return BeamDrawing(beam.name, "cylinder", (sec.dims[0],), R, samples)
+    return BeamDrawing(beam.name, "cylinder", (math.sqrt(sec.A / math.pi),), R, samples)
+
+
+def _carriers(robot: Robot, motions: dict[str, LinkMotion]) -> dict[str, str | None]:
+    """URDF link -> the body it moves with (None: the ground)."""
+    info = robot.urdf
+    parent = {j.child: j.parent for j in info.joints.values()}
+    out: dict[str, str | None] = {}
+    for ln in info.links:
+        cur: str | None = ln
+        while cur is not None and cur not in motions:
+            cur = None if cur == info.root else parent.get(cur)
+        out[ln] = cur
+    return out
+
+
+def _find_robot(result: ModalResult, robot: Robot | None) -> Robot:
+    from pinflex.robot.robot import Robot, load
+
+    if robot is not None:
+        return robot
+    r = getattr(result, "robot", None)
+    if isinstance(r, Robot):
+        return r
+    try:
+        return load(str(r))
+    except Exception as exc:
+        raise ConfigError(
+            f"drawing a mode needs the robot's URDF: pass robot=pinflex.load(...) "
+            f"(robot {r!r} is not a bundled robot)"
+        ) from exc
+
+
+def mode_frames(
+    result: ModalResult,
+    mode: int,
+    n_frames: int = 24,
+    amplitude: float | None = None,
+    robot: Robot | None = None,
+    samples: int = 6,
+) -> Frames:
+    """Compute the animation of one mode: placements of every visual, bent centrelines.
+
+    Args:
+        result: from :func:`pinflex.modes`.
+        mode: mode number, 1-based.
+        n_frames: frames per period; frame i is at phase ``2 pi i / n_frames``.
+        amplitude: factor on the mass-normalised mode shape; default: the largest
+            displacement is 10 % of the robot's size (and no body turns by more than
+            0.35 rad).
+        robot: the robot the result was computed for (default: ``result.robot`` if it is
+            a :class:`~pinflex.robot.robot.Robot`, else the bundled robot of that name).
+        samples: centreline points per beam element.
+
+    Returns:
+        The :class:`Frames`.
+
+    Raises:
+        ConfigError: mode out of range (naming how many exist), bad amplitude or frames.
+
+    """
+    if n_frames < 2:
+        raise ConfigError(f"n_frames = {n_frames} must be >= 2")
+    if amplitude is not None and not (math.isfinite(amplitude) and amplitude > 0):
+        raise ConfigError(f"amplitude = {amplitude} must be a positive number")
+    rob = _find_robot(result, robot)
+    motions = result.link_motions(mode)
+    freq = float(result.frequencies_hz[mode - 1])
+    structure = result.assembly.structure
+    model = rob.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.asarray(result.q, dtype=float))
+    pin.updateFramePlacements(model, data)
+    flexible = {b.name for b in structure.beams}
+    link_rest: dict[str, FloatArray] = {}
+    for ln in rob.urdf.links:
+        if ln in flexible or not model.existFrame(ln, pin.FrameType.BODY):
+            continue
+        link_rest[ln] = data.oMf[model.getFrameId(ln, pin.FrameType.BODY)].homogeneous.copy()
+    visuals_by_link, warnings = read_visuals(rob.urdf.path, rob.package_dir)
+    visuals = tuple(v for ln, vs in visuals_by_link.items()
+                    if ln not in flexible and ln in link_rest for v in vs)
+    rest = {v.name: link_rest[v.link] @ v.origin for v in visuals}
+    carriers = _carriers(rob, motions)
+
+    def carrier_at(ln: str, x: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        body = carriers.get(ln)
+        if body is None:
+            return None
+        m = motions[body]
+        i = int(np.argmin(np.linalg.norm(m.points - x, axis=1)))
+        return m.points[i], m.displacements[i]
+
+    # size and the default amplitude
+    pts = [m.points for m in motions.values()] + [
+        v.extent_points() @ link_rest[v.link][:3, :3].T + link_rest[v.link][:3, 3] for v in visuals
+    ]
+    allp = np.vstack(pts)
+    size = max(float(np.linalg.norm(allp.max(0) - allp.min(0))), 1e-6)
+    peak_t, peak_r = 0.0, 0.0
+    for m in motions.values():
+        if m.kind == "beam":
+            peak_t = max(peak_t, float(np.linalg.norm(m.displacements[:, :3], axis=1).max()))
+        peak_r = max(peak_r, float(np.linalg.norm(m.displacements[:, 3:], axis=1).max()))
+    for v in visuals:
+        c = carrier_at(v.link, link_rest[v.link][:3, 3])
+        if c is None:
+            continue
+        p, u = c
+        x = v.extent_points() @ link_rest[v.link][:3, :3].T + link_rest[v.link][:3, 3]
+        d = u[:3] + np.cross(u[3:], x - p)
+        peak_t = max(peak_t, float(np.linalg.norm(d, axis=1).max()))
+    reach: dict[str, float] = {}  # rigid body -> max |r x (r x d)| over its joints [m]
+    for m in motions.values():
+        if m.kind == "rigid":
+            peak_t = max(peak_t, float(np.linalg.norm(m.displacements[0, :3])))
+    for att in [a for j in structure.joints for a in (j.parent, j.child)] + [
+            a for c in structure.closures for a in (c.a, c.b)]:
+        if att.body in motions and motions[att.body].kind == "rigid":
+            m = motions[att.body]
+            rv = m.displacements[0, 3:]
+            r = float(np.linalg.norm(np.cross(rv, np.cross(rv, att.point - m.points[0]))))
+            reach[att.body] = max(reach.get(att.body, 0.0), r)
+    if amplitude is None:
+        if peak_t <= 0.0 and peak_r <= 0.0:
+            amplitude = 1.0
+            log.warning("mode %d moves nothing that is drawn", mode)
+        else:
+            cands = [VISIBLE_FRACTION * size / peak_t] if peak_t > 0 else []
+            if peak_r > 0:
+                cands.append(MAX_ROTATION / peak_r)
+            for R in reach.values():
+                if R > 0:
+                    cands.append(math.sqrt(2.0 * GAP_FRACTION * size / R))
+            amplitude = min(cands)
+    phases = 2.0 * np.pi * np.arange(n_frames) / n_frames
+    scale = amplitude * np.sin(phases)
+    # motions of bodies
+    rigid = {b: rigid_motion(m.points[0], m.displacements[0], scale)
+             for b, m in motions.items() if m.kind == "rigid"}
+    beam_nodes = {}
+    for b, m in motions.items():
+        if m.kind == "beam":
+            pairs = zip(m.points, m.displacements, strict=True)
+            beam_nodes[b] = np.stack([rigid_motion(p, u, scale) for p, u in pairs], axis=1)
+    ident = np.tile(np.eye(4), (n_frames, 1, 1))
+
+    def link_motion(ln: str) -> FloatArray:
+        body = carriers.get(ln)
+        if body is None:
+            return ident
+        if body in rigid:
+            return rigid[body]
+        m = motions[body]
+        i = int(np.argmin(np.linalg.norm(m.points - link_rest[ln][:3, 3], axis=1)))
+        return np.asarray(beam_nodes[body][:, i])
+
+    link_placements = {ln: link_motion(ln) @ M for ln, M in link_rest.items()}
+    placements = {v.name: link_placements[v.link] @ v.origin for v in visuals}
+    beams: dict[str, BeamDrawing] = {}
+    rest_c: dict[str, FloatArray] = {}
+    cent: dict[str, FloatArray] = {}
+    for beam in structure.beams:
+        m = motions[beam.name]
+        beams[beam.name] = _beam_drawing(beam, samples)
+        rest_c[beam.name] = hermite_centreline(m.points, m.displacements, 0.0, samples)
+        cent[beam.name] = np.stack([hermite_centreline(m.points, m.displacements, float(s),
+                                                       samples) for s in scale])
+    max_disp = 0.0
+    for name in cent:
+        d = np.linalg.norm(cent[name] - rest_c[name][None], axis=-1)
+        max_disp = max(max_disp, float(d.max()))
+    for v in visuals:
+        e = v.extent_points()
+        x = np.c_[e, np.ones(len(e))]
+        a = np.einsum("fij,kj->fki", placements[v.name], x)[..., :3]
+        d = np.linalg.norm(a - (rest[v.name] @ x.T).T[None, :, :3], axis=-1)
+        max_disp = max(max_disp, float(d.max()))
+    return Frames(result.robot if isinstance(result.robot, str) else rob.name, result.pose,
+                  mode, freq, float(amplitude), phases, scale, visuals, rest, placements,
+                  link_rest, link_placements, beams, rest_c, cent, rigid, beam_nodes, size,
+                  max_disp, tuple(warnings))
