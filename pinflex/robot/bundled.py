@@ -15,7 +15,7 @@ def robots_dir() -> Path:
     try:
         return Path(str(resources.files("pinflex.robots")))
     except ModuleNotFoundError:  # running from a source tree that is not installed
-        return Path(__file__).resolve().parents[1] / "robots"
+        return Path(__file__).resolve().parents[2] / "robots"
 
 
 def bundled_robots() -> list[str]:
