@@ -10,6 +10,7 @@ __version__ = "0.1.0"
 from pinflex.analysis import Analyzer, assemble_at, modes, stiffness
 from pinflex.errors import PinflexError
 from pinflex.maps.mapping import MapResult, map  # noqa: A004 - the name users expect
+from pinflex.maps.reader import read_map
 from pinflex.options import Options
 from pinflex.results import ModalResult
 from pinflex.robot.bundled import bundled_robots
@@ -29,6 +30,7 @@ __all__ = [
     "load",
     "map",
     "modes",
+    "read_map",
     "solve_pose",
     "stiffness",
 ]

@@ -341,7 +341,8 @@ def test_progress_bar() -> None:
     for _ in range(3):
         bar.update()
     bar.close()
-    assert "3/3" in s.getvalue() and "left" in s.getvalue() and "poses/s" in s.getvalue()
+    # tqdm's bar: done/total [elapsed<time left, rate]
+    assert "3/3" in s.getvalue() and "<00:00" in s.getvalue() and "poses/s" in s.getvalue()
     quiet = io.StringIO()
     Progress(3, False, quiet).update()
     assert quiet.getvalue() == ""

@@ -9,10 +9,16 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
+from pathlib import Path
 from typing import Any
 
-from pinflex.errors import PinflexError
+from pinflex.errors import ConfigError, PinflexError
+from pinflex.maps.grid import parse_grid
+from pinflex.maps.mapping import map as run
+from pinflex.maps.result import MapResult
+from pinflex.robot.robot import load
 
 log = logging.getLogger("pinflex")
 
@@ -75,15 +81,21 @@ def _pose_arg(text: str | None) -> str | dict[str, float] | None:
         return text
     out = {}
     for item in text.split(","):
-        k, _, v = item.partition("=")
+        k, _, v = (s.strip() for s in item.partition("="))
+        if not k:
+            raise ConfigError(f"--pose {text!r}: an item without a joint name: give "
+                              f"joint=value,joint=value")
         try:
-            out[k.strip()] = float(v)
+            x = float(v)
         except ValueError:
-            raise PinflexError(f"--pose: {v!r} (for {k.strip()!r}) is not a number") from None
+            raise ConfigError(f"--pose: {v!r} (for {k!r}) is not a number") from None
+        if not math.isfinite(x):
+            raise ConfigError(f"--pose: {v!r} (for {k!r}) is not a finite number")
+        out[k] = x
     return out
 
 
-def _text(res: Any) -> str:
+def _text(res: MapResult) -> str:
     d = res.to_dict()
     ax = ", ".join(f"{a['name']} {a['start']:g}..{a['stop']:g} [{a['unit']}] x{a['count']}"
                    for a in d["axes"])
@@ -113,10 +125,6 @@ def run_map(args: argparse.Namespace) -> int:
     if getattr(args, "verbose", False):
         logging.getLogger("pinflex").setLevel(logging.INFO)
     try:
-        import pinflex
-        from pinflex.maps.grid import parse_grid
-        from pinflex.maps.mapping import map as run
-
         if args.grid is not None:
             grid, platform = parse_grid(args.grid, "--grid"), None
             if args.frame is not None:
@@ -128,7 +136,10 @@ def run_map(args: argparse.Namespace) -> int:
                                    "grid gives)")
         if args.plot is not None and not args.plot.lower().endswith((".png", ".svg", ".pdf")):
             raise PinflexError(f"--plot {args.plot}: the suffix must be .png, .svg or .pdf")
-        robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex)
+        for opt, path in (("--out", args.out), ("--plot", args.plot)):
+            if path is not None and Path(path).is_dir():  # before the map, not after it
+                raise ConfigError(f"{opt} {path}: is a directory: give a file name")
+        robot = load(args.robot, closures=args.closures, flex=args.flex)
         options = {k: v for k, v in (("beam", args.beam), ("elements", args.elements),
                                      ("reduce", args.reduce)) if v is not None}
         progress = bool(args.progress) or sys.stderr.isatty()

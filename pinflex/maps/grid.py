@@ -19,6 +19,12 @@ FloatArray = NDArray[np.float64]
 PLATFORM_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 """Axes of a task-space grid: a frame's world position [m] and roll-pitch-yaw angles [rad]."""
 
+MAX_COUNT = 1_000_000
+"""Most values on one axis of a grid written as start:stop:count."""
+
+MAX_POSES = 100_000_000
+"""Most poses in one map (the Cartesian product of its axes); map a larger grid in parts."""
+
 
 def parse_grid(text: str, what: str = "--grid") -> dict[str, FloatArray]:
     """Parse ``"mot1=-0.2:0.2:21,mot2=-0.2:0.2:21"`` into {name: values}.
@@ -34,8 +40,9 @@ def parse_grid(text: str, what: str = "--grid") -> dict[str, FloatArray]:
         {name: (count,) values}, in the order written.
 
     Raises:
-        ConfigError: empty text, a malformed item, a repeated name, a count < 1, a reversed
-            or zero-width range; one line naming the item.
+        ConfigError: empty text, a malformed item, a repeated name, a count < 1 or above
+            :data:`MAX_COUNT`, a reversed or zero-width range, a range too wide or too
+            narrow for ``count`` distinct finite values; one line naming the item.
 
     """
     if not text or not text.strip():
@@ -83,11 +90,16 @@ def axis_values(name: str, start: float, stop: float, count: int, what: str = "g
     """``count`` values from ``start`` to ``stop`` included, checked.
 
     Raises:
-        ConfigError: count < 1, stop < start (reversed), or start == stop with count > 1.
+        ConfigError: count < 1 or > :data:`MAX_COUNT`, stop < start (reversed), start ==
+            stop with count > 1, or a range that does not split into ``count`` distinct
+            finite values (wider than the largest float, or narrower than ``count`` floats).
 
     """
     if count < 1:
         raise ConfigError(f"{what}: {name}: count {count} must be >= 1 (the grid would be empty)")
+    if count > MAX_COUNT:
+        raise ConfigError(f"{what}: {name}: count {count} is more than {MAX_COUNT} values on "
+                          f"one axis")
     if stop < start:
         raise ConfigError(
             f"{what}: {name}: range {start:g}:{stop:g} is reversed (stop < start): "
@@ -103,7 +115,12 @@ def axis_values(name: str, start: float, stop: float, count: int, what: str = "g
             f"{what}: {name}: count 1 with start {start:g} != stop {stop:g}: "
             f"write {name}={start:g} for one value, or a count >= 2"
         )
-    return np.linspace(start, stop, count)
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = np.linspace(start, stop, count)
+    if not np.all(np.isfinite(v)) or np.any(np.diff(v) <= 0):
+        raise ConfigError(f"{what}: {name}: range {start:g}:{stop:g} does not split into "
+                          f"{count} distinct finite values")
+    return v
 
 
 def check_axes(

@@ -16,6 +16,7 @@ from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse.linalg import ArpackError
 
 from pinflex.analysis import Analyzer, stiffness_of
 from pinflex.errors import PinflexError
@@ -34,6 +35,18 @@ STIFFNESS_ENTRIES = ("min", "min_rot", "x", "y", "z", "rx", "ry", "rz")
 for moments [N m/rad]; ``x`` ... ``rz`` a diagonal entry of the 6x6 stiffness."""
 
 _DOF = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+
+POSE_FAILURES: tuple[type[Exception], ...] = (PinflexError, np.linalg.LinAlgError, ArpackError)
+"""What makes a pose of a map fail (recorded with its reason, the map goes on): a
+:class:`~pinflex.errors.PinflexError` (a loop that does not close, a target out of reach, a
+singular model) or a numerical failure of the solvers (a singular or not positive definite
+matrix: :class:`numpy.linalg.LinAlgError`, also scipy.linalg's; ARPACK not converging:
+:class:`scipy.sparse.linalg.ArpackError`). Any other exception is a bug: it stops the map."""
+
+
+def stiffness_unit(entry: str) -> str:
+    """The unit of a stiffness entry (see :data:`STIFFNESS_ENTRIES`): "N/m" or "N m/rad"."""
+    return "N m/rad" if entry in ("min_rot", "rx", "ry", "rz") else "N/m"
 
 
 @dataclass(frozen=True)
@@ -125,15 +138,15 @@ class Evaluator:
         return pose
 
     def __call__(self, flat: int) -> Outcome:
-        """Analyse the pose at a flat index; failures are returned, not raised."""
+        """Analyse the pose at a flat index; failures (:data:`POSE_FAILURES`) are returned."""
         job = self.job
         try:
             pose = self.pose(flat)
             res = self._analyzer.modes(pose)
-        except Exception as exc:  # noqa: BLE001 - a failed pose must not stop the map
+        except POSE_FAILURES as exc:  # a failed pose must not stop the map; a bug must
             if not isinstance(exc, PinflexError) and not self._warned:
                 self._warned = True
-                log.warning("pose %d failed with an unexpected %s: %s", flat,
+                log.warning("pose %d failed in the solver with %s: %s", flat,
                             type(exc).__name__, exc, exc_info=log.isEnabledFor(logging.DEBUG))
             return Outcome(flat, None, None, -1, math.nan, _reason(exc))
         f = np.full(job.n, np.nan)
@@ -150,7 +163,7 @@ class Evaluator:
                 st = stiffness_of(self.robot, res, job.stiffness_frame)
                 stiff = stiffness_value(np.asarray(st.stiffness), np.asarray(st.compliance),
                                         job.stiffness_entry)
-            except Exception as exc:  # noqa: BLE001
+            except POSE_FAILURES as exc:
                 reason = f"stiffness: {_reason(exc)}"
         return Outcome(flat, f, shapes, res.n_mechanisms, stiff, reason)
 

@@ -1,26 +1,54 @@
-"""Map plots: one frequency of a :class:`~pinflex.maps.mapping.MapResult` drawn to an image file.
+"""Map plots: one frequency of a map (a :class:`~pinflex.maps.result.MapResult`) to an image.
 
 2-D grids become a heat map with contour lines, 1-D grids a line plot of the first modes,
 more axes are reduced to their lowest value; failed, singular, highest and lowest poses are
 marked. matplotlib is imported only when a plot is drawn (``pip install "pinflex[viz]"``).
+This module needs no other module of maps: it draws anything shaped like a map
+(:class:`MapLike`), and :class:`~pinflex.maps.result.MapResult` is one.
 """
 
 from __future__ import annotations
 
 import contextlib
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
-from pinflex.errors import ConfigError, MissingExtraError
-
-if TYPE_CHECKING:  # annotations only: no import of pinflex.maps.mapping at run time
-    from pinflex.maps.mapping import MapResult
+from pinflex.errors import ConfigError, InputFileError, MissingExtraError
 
 
-def plot_map(result: MapResult, path: str | Path, mode: int = 1, tracked: bool = False,
+class MapLike(Protocol):
+    """What a plot reads of a map (the fields of :class:`~pinflex.maps.result.MapResult`)."""
+
+    @property
+    def robot(self) -> str: ...  # noqa: D102
+    @property
+    def kind(self) -> str: ...  # noqa: D102
+    @property
+    def frame(self) -> str | None: ...  # noqa: D102
+    @property
+    def axes(self) -> tuple[str, ...]: ...  # noqa: D102
+    @property
+    def values(self) -> tuple[NDArray[np.float64], ...]: ...  # noqa: D102
+    @property
+    def units(self) -> tuple[str, ...]: ...  # noqa: D102
+    @property
+    def n(self) -> int: ...  # noqa: D102
+    @property
+    def frequencies_hz(self) -> NDArray[np.float64]: ...  # noqa: D102
+    @property
+    def tracked_hz(self) -> NDArray[np.float64]: ...  # noqa: D102
+    @property
+    def mechanisms(self) -> NDArray[np.int64]: ...  # noqa: D102
+    @property
+    def ok(self) -> NDArray[np.bool_]: ...  # noqa: D102
+
+
+def plot_map(result: MapLike, path: str | Path, mode: int = 1, tracked: bool = False,
              title: str | None = None) -> Path:
     """Draw one frequency over the grid to an image file (PNG, SVG, PDF by suffix).
 
@@ -41,9 +69,12 @@ def plot_map(result: MapResult, path: str | Path, mode: int = 1, tracked: bool =
 
     Raises:
         MissingExtraError: matplotlib is not installed.
+        ConfigError: no such mode.
+        InputFileError: the image cannot be written (a directory, no permission).
 
     """
-    try:
+    try:  # optional (pinflex[viz]): imported when a plot is drawn
+        import matplotlib as mpl
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError:
@@ -107,8 +138,6 @@ def plot_map(result: MapResult, path: str | Path, mode: int = 1, tracked: bool =
     else:
         x, y = vals[0], vals[1]
         Zm = np.ma.masked_invalid(Z)
-        import matplotlib as mpl
-
         cmap = mpl.colormaps["viridis"].with_extremes(bad="0.85")
         mesh = ax.pcolormesh(x, y, Zm.T, shading="nearest" if x.size > 1 and y.size > 1
                              else "auto", cmap=cmap)
@@ -146,15 +175,17 @@ def plot_map(result: MapResult, path: str | Path, mode: int = 1, tracked: bool =
                  fontsize=10)
     fig.tight_layout()
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(p)
+    except OSError as exc:
+        raise InputFileError(f"{p}: cannot write the plot: "
+                             f"{exc.strerror or type(exc).__name__}") from None
     return p
 
 
 @contextlib.contextmanager
 def _quiet_nan() -> Iterator[None]:
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         yield

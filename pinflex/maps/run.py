@@ -8,14 +8,24 @@ find them by module path; each worker keeps one :class:`~pinflex.maps.job.Evalua
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import logging
+import multiprocessing
 import os
 import sys
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from pinflex.errors import ConfigError, MissingExtraError, PinflexError
 from pinflex.maps.job import Evaluator, Job, Outcome
+
+log = logging.getLogger(__name__)
+
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+"""Protocols of a Dask scheduler address (``tcp://host:8786``)."""
 
 # worker side: one Evaluator per process and job
 _WORKERS: dict[str, Evaluator] = {}
@@ -69,10 +79,6 @@ def _one_blas_thread() -> Iterator[None]:
 
 
 def _run_pool(job: Job, todo: Sequence[int], processes: int, chunk: int) -> Iterator[Outcome]:
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-    from concurrent.futures.process import BrokenProcessPool
-
     # Linux: fork (the workers start with pinflex and the robot already loaded, in
     # milliseconds instead of ~0.7 s, and scripts need no __main__ guard); elsewhere spawn.
     # PINFLEX_MP_START=spawn|fork|forkserver overrides.
@@ -97,10 +103,15 @@ def dask_client(scheduler: str, processes: int = 1, timeout: float = 5.0) -> Any
 
     Raises:
         MissingExtraError: dask.distributed is not installed.
+        ConfigError: neither "local" nor an address with a known protocol (:data:`SCHEMES`).
         PinflexError: no scheduler answers at the address within ``timeout`` [s].
 
     """
-    try:
+    scheme, sep, _ = scheduler.partition("://")
+    if scheduler != "local" and (not sep or scheme not in SCHEMES):
+        raise ConfigError(f"--scheduler {scheduler!r}: give 'local' or an address such as "
+                          f"tcp://host:8786 (protocols: {', '.join(SCHEMES)})")
+    try:  # optional (pinflex[map]): imported when asked for
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise MissingExtraError(
@@ -112,19 +123,16 @@ def dask_client(scheduler: str, processes: int = 1, timeout: float = 5.0) -> Any
                                    threads_per_worker=1, processes=True,
                                    dashboard_address=None)
         return Client(cluster)
-    if "://" not in scheduler:
-        raise ConfigError(f"--scheduler {scheduler!r}: give 'local' or an address such as "
-                          f"tcp://host:8786")
     try:
         return Client(scheduler, timeout=f"{timeout}s")
-    except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError...
+    except (OSError, TimeoutError, ValueError) as exc:  # no answer, a malformed address
         msg = " ".join(str(exc).split())[:200]
         raise PinflexError(f"--scheduler {scheduler}: no Dask scheduler answers at this "
                            f"address within {timeout:g} s ({type(exc).__name__}: {msg})") from None
 
 
 def _run_dask(job: Job, todo: Sequence[int], client: Any, chunk: int) -> Iterator[Outcome]:
-    from dask.distributed import as_completed
+    from dask.distributed import as_completed  # optional; installed: a client exists
 
     job_f = client.scatter(job, broadcast=True)
     chunks = _chunks(todo, chunk)
@@ -142,10 +150,17 @@ def _run_dask(job: Job, todo: Sequence[int], client: Any, chunk: int) -> Iterato
         client.cancel([f for f in futs if not f.done()])
 
 
+_CLOSE_FAILURES = (OSError, RuntimeError, TimeoutError, asyncio.TimeoutError)
+
+
 def _close_client(client: Any) -> None:
+    """Close a client (and the LocalCluster it started); a failure to close is logged."""
     cluster = getattr(client, "cluster", None)
-    with contextlib.suppress(Exception):
-        client.close()
-    if cluster is not None:
-        with contextlib.suppress(Exception):
-            cluster.close()
+    for what in (client, cluster):
+        if what is None:
+            continue
+        try:
+            what.close()
+        except _CLOSE_FAILURES as exc:  # the map is done: do not lose it to a shutdown
+            log.warning("closing the Dask %s failed: %s: %s", type(what).__name__,
+                        type(exc).__name__, exc)
