@@ -57,6 +57,8 @@ def parse_grid(text: str, what: str = "--grid") -> dict[str, FloatArray]:
         name, spec = (s.strip() for s in item.split("=", 1))
         if not name:
             raise ConfigError(f"{what}: {item!r} has no name before '='")
+        if not name.isprintable():
+            raise ConfigError(f"{what}: {name!r} is not a name (a control character)")
         if name in out:
             raise ConfigError(f"{what}: {name!r} is given twice")
         parts = [p.strip() for p in spec.split(":")]

@@ -121,7 +121,9 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
             process.
         scheduler: Dask: "local" (a LocalCluster with ``processes`` workers, or one per
             core), an address "tcp://host:8786", or a ``dask.distributed.Client``.
-        progress: draw a progress bar with the time left on stderr.
+        progress: draw a progress bar (poses done, poses/s, time left) on stderr, or
+            tqdm's widget in a notebook; in a log, a line every 10 s (see
+            :mod:`pinflex.maps.progress`).
         chunk_size: poses per task for processes or Dask (default: automatic).
 
     Returns:

@@ -5,7 +5,7 @@ Where it is drawn decides how:
 - a terminal (the stream is a tty): one line redrawn in place (a carriage return) at most 5 times a
   second; log records of pinflex (any console handler of the root logger) are printed above
   the bar instead of tearing it (:func:`tqdm.contrib.logging.logging_redirect_tqdm`);
-- a Jupyter notebook: tqdm's notebook widget (``tqdm.auto``; without ipywidgets tqdm
+- a Jupyter notebook: tqdm's notebook widget (``tqdm.autonotebook``; without ipywidgets tqdm
   falls back to the text bar, which notebooks also redraw in place);
 - anything else (stderr redirected to a log file, CI): whole lines, ASCII only, one when the
   map starts, then at most one every ``interval`` seconds, and one at the end; never a
@@ -16,12 +16,17 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import warnings
 from types import TracebackType
 from typing import Any, TextIO
 
-from tqdm.auto import tqdm as auto_tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
+from tqdm.std import TqdmExperimentalWarning
 from tqdm.std import tqdm as std_tqdm
+
+with warnings.catch_warnings():  # "notebook mode" is what is wanted in a notebook
+    warnings.simplefilter("ignore", TqdmExperimentalWarning)
+    from tqdm.autonotebook import tqdm as auto_tqdm  # the widget in Jupyter, else std_tqdm
 
 LOG_INTERVAL = 10.0
 """Seconds between two progress lines in a log (a stream that is not a terminal)."""
