@@ -32,6 +32,12 @@ LOG_INTERVAL = 10.0
 """Seconds between two progress lines in a log (a stream that is not a terminal)."""
 
 
+class _Bar(std_tqdm):
+    """tqdm's text bar without its monitor thread (map workers are forked while it draws)."""
+
+    monitor_interval = 0
+
+
 def _in_notebook() -> bool:
     return "ipykernel.zmqshell" in sys.modules or "IPython.utils._process_emscripten" in \
         sys.modules
@@ -85,14 +91,14 @@ class Progress:
         out = stream if stream is not None else sys.stderr
         isatty = getattr(out, "isatty", None)
         if (callable(isatty) and isatty()) or (stream is None and _in_notebook()):
-            self._bar = std_tqdm(file=out, mininterval=0.2, **common)
+            self._bar = _Bar(file=out, mininterval=0.2, **common)
             if stream is None:  # log records above the bar, not through it
                 self._redirect = contextlib.ExitStack()
-                self._redirect.enter_context(logging_redirect_tqdm(tqdm_class=std_tqdm))
+                self._redirect.enter_context(logging_redirect_tqdm(tqdm_class=_Bar))
         else:
             common["dynamic_ncols"] = False
-            self._bar = std_tqdm(file=_Lines(out), mininterval=interval, maxinterval=interval,
-                                 ascii=True, ncols=80, **common)
+            self._bar = _Bar(file=_Lines(out), mininterval=interval, ascii=True, ncols=80,
+                             **common)
 
     def update(self, k: int = 1) -> None:
         """Count ``k`` more poses."""
