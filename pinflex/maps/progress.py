@@ -2,8 +2,8 @@
 
 Where it is drawn decides how:
 
-- a terminal (the stream is a tty): one line redrawn in place (a carriage return) at most 5 times a
-  second; log records of pinflex (any console handler of the root logger) are printed above
+- a terminal (the stream is a tty): one line redrawn in place (a carriage return) at most 5
+  times a second; log records of pinflex (any console handler of the root logger) are printed above
   the bar instead of tearing it (:func:`tqdm.contrib.logging.logging_redirect_tqdm`);
 - a Jupyter notebook: tqdm's notebook widget (``tqdm.autonotebook``; without ipywidgets tqdm
   falls back to the text bar, which notebooks also redraw in place);
@@ -44,7 +44,7 @@ def _in_notebook() -> bool:
 
 
 class _Lines:
-    """A stream for tqdm that turns each redraw (carriage return + text) into a line of its own."""
+    """A stream for tqdm that turns each redraw (carriage return + text) into a line."""
 
     def __init__(self, stream: TextIO) -> None:
         self.stream = stream
