@@ -3,7 +3,7 @@
 Where it is drawn decides how:
 
 - a terminal (the stream is a tty): one line redrawn in place (a carriage return) at most 5
-  times a second; log records of pinflex (any console handler of the root logger) are printed above
+  times a second; log records (any console handler of the root logger) are printed above
   the bar instead of tearing it (:func:`tqdm.contrib.logging.logging_redirect_tqdm`);
 - a Jupyter notebook: tqdm's notebook widget (``tqdm.autonotebook``; without ipywidgets tqdm
   falls back to the text bar, which notebooks also redraw in place);
