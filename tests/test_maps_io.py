@@ -244,6 +244,46 @@ def test_mutated_map_files(saved: dict[str, bytes], tmp_path: Path, suffix: str,
         assert isinstance(res, MapResult)
 
 
+JSON = st.recursive(st.none() | st.booleans() | st.integers(-10**13, 10**13)
+                    | st.floats() | st.text(max_size=5),
+                    lambda inner: st.lists(inner, max_size=3)
+                    | st.dictionaries(st.text(max_size=4), inner, max_size=3), max_leaves=6)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.function_scoped_fixture])
+@given(suffix=st.sampled_from([".csv", ".npz"]),
+       key=st.sampled_from(["robot", "kind", "frame", "n", "axes", "stiffness_frame",
+                            "stiffness_entry", "values", "units", "pose", "options"]),
+       value=JSON, drop=st.booleans())
+def test_mutated_map_headers(saved: dict[str, bytes], tmp_path: Path, suffix: str, key: str,
+                             value: object, drop: bool) -> None:
+    """Any header value of any type, or a key left out: a PinflexError or a MapResult."""
+    p = tmp_path / f"h{suffix}"
+    p.write_bytes(saved[suffix])
+    if suffix == ".csv":
+        first, _, rest = p.read_text().partition("\n")
+        head = json.loads(first.split(" ", 2)[2])
+    else:
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in z.files}
+        head = json.loads(str(arrays["header"]))
+    if drop:
+        head.pop(key, None)
+    else:
+        head[key] = value
+    if suffix == ".csv":
+        p.write_text("# pinflex-map-1 " + json.dumps(head) + "\n" + rest)
+    else:
+        np.savez(p, **{**arrays, "header": np.array(json.dumps(head))})
+    try:
+        res = pinflex.read_map(p)
+    except PinflexError as exc:
+        assert "\n" not in str(exc)
+    else:
+        assert isinstance(res, MapResult)
+
+
 # ----------------------------------------------------------------------------- tables
 
 

@@ -17,6 +17,7 @@ import io
 import json
 import math
 import zipfile
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,10 @@ from numpy.typing import NDArray
 from pinflex.errors import InputFileError, PinflexError
 
 FORMAT = "pinflex-map-1"
+
+DAMAGED_ZIP = (ValueError, EOFError, OSError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+"""What reading a damaged npz member raises (NotImplementedError: a compression method byte
+changed; zlib.error: bad compressed data; the rest: cut, wrong CRC, not an array)."""
 
 FloatArray = NDArray[np.float64]
 
@@ -105,7 +110,7 @@ class MapArrays:
         for flat, r in rows.items():
             try:
                 self.put_row(flat, r)
-            except (ValueError, TypeError, KeyError):
+            except (ValueError, TypeError, KeyError, OverflowError):  # "x", "inf" mechanisms
                 where = ", ".join(f"{k}={v}" for k, v in r.items() if k.startswith("i_"))
                 raise InputFileError(f"{path}: the pose at {where or flat} is damaged: "
                                      f"delete the file and rerun") from None
@@ -178,7 +183,8 @@ def read_npz(path: Path) -> tuple[dict[str, Any], dict[str, NDArray[Any]]]:
     """
     try:
         z = np.load(path, allow_pickle=False)
-    except (ValueError, EOFError, zipfile.BadZipFile):  # a pickle, text, a cut zip
+    except (ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError):
+        # a pickle, text, a cut or damaged zip
         raise not_a_map(path) from None
     except OSError as exc:
         raise InputFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
@@ -189,7 +195,7 @@ def read_npz(path: Path) -> tuple[dict[str, Any], dict[str, NDArray[Any]]]:
             if "header" not in z.files:
                 raise not_a_map(path)
             arrays = {k: z[k] for k in z.files}
-        except (ValueError, EOFError, OSError, zipfile.BadZipFile):  # a damaged member
+        except DAMAGED_ZIP:  # a damaged member
             raise InputFileError(f"{path}: the file is damaged: delete it and rerun the "
                                  f"map") from None
     header = _json_object(str(arrays.pop("header")))

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from pinflex.errors import ConfigError, InputFileError
 from pinflex.maps.files import MapArrays, columns, read_csv, read_npz, row_index
+from pinflex.maps.grid import MAX_POSES
 from pinflex.maps.result import MapResult
 from pinflex.options import Options
 
@@ -60,7 +61,8 @@ def read_map(path: str | Path) -> MapResult:
     if suffix == ".csv":
         header, names, rows, cut = read_csv(p)
         d = _describe(p, header)
-        if names != columns(d["axes"], d["n"]):
+        expected = 2 * len(d["axes"]) + 2 * d["n"] + 5  # checked before building them
+        if names is None or len(names) != expected or names != columns(d["axes"], d["n"]):
             raise InputFileError(f"{p}: the columns are not those of this map's header: "
                                  f"the file is damaged")
         shape = tuple(c for _, _, c in d["ranges"])
@@ -108,9 +110,10 @@ def _describe(path: Path, h: Mapping[str, Any]) -> dict[str, Any]:
     try:
         ranges = [(float(a), float(b), int(c)) for a, b, c in h["axes"].values()]
         axes = [str(a) for a in h["axes"]]
-    except (KeyError, TypeError, ValueError, AttributeError):
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError):
         raise bad("axes") from None
-    if not axes or any(c < 1 for _, _, c in ranges):
+    if not axes or any(c < 1 for _, _, c in ranges) or \
+            math.prod(c for _, _, c in ranges) > MAX_POSES:
         raise bad("axes")
     d: dict[str, Any] = {"axes": axes, "ranges": ranges}
     for key, kind in (("robot", str), ("kind", str), ("n", int)):
@@ -175,7 +178,10 @@ def _values_from_rows(d: Mapping[str, Any], rows: Mapping[int, Mapping[str, str]
     for flat, r in rows.items():
         idx = np.unravel_index(flat, shape)
         for k, a in enumerate(d["axes"]):
-            v = float(r[a]) if r.get(a) else math.nan
+            try:
+                v = float(r[a])
+            except (KeyError, TypeError, ValueError):
+                continue  # a damaged value: start:stop:count says it
             if math.isfinite(v):
                 vals[k][idx[k]] = v
     return tuple(vals)

@@ -14,7 +14,6 @@ import json
 import math
 import os
 import time
-import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
@@ -23,6 +22,7 @@ import numpy as np
 
 from pinflex.errors import ConfigError, InputFileError
 from pinflex.maps.files import (
+    DAMAGED_ZIP,
     MapArrays,
     cell,
     columns,
@@ -127,7 +127,7 @@ class _CsvStore(_Store):
                 with np.load(self.side) as z:
                     if str(z["hash"]) == self.header["hash"]:
                         state = {k: z[k] for k in z.files}
-            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            except (*DAMAGED_ZIP, KeyError):
                 state = None  # a damaged memory: the caller says tracking restarts
         return rows, state
 
