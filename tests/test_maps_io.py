@@ -68,7 +68,8 @@ def test_read_map_gives_back_the_computed_map(robot: pinflex.Robot, tmp_path: Pa
     out = tmp_path / f"m{suffix}"
     if case == "stiffness":
         kw: dict = {"grid": GRID, "n": 4, "stiffness_frame": "platform",
-                    "stiffness_entry": "z", "options": {"elements": 3}}
+                    "stiffness_entry": "z",
+                    "options": {"elements": 3, "stiffness": {"mot1": 2e5, "mot2": "locked"}}}
     elif case == "failures":
         kw = {"platform": HOLES, "frame": "platform", "n": 3}
     else:
@@ -83,6 +84,7 @@ def test_read_map_gives_back_the_computed_map(robot: pinflex.Robot, tmp_path: Pa
         assert back.errors == res.errors and not back.ok.all()
     if case == "stiffness":
         assert back.options is not None and back.options.elements == 3
+        assert back.options.joint_stiffness == {"mot1": 2e5, "mot2": "locked"}
         np.testing.assert_array_equal(back.stiffness, res.stiffness)
 
 

@@ -234,7 +234,7 @@ def row_index(path: Path, r: dict[str, str], axes: Sequence[str], shape: tuple[i
 
 def header_line(header: dict[str, Any]) -> str:
     """The first line of a CSV map."""
-    return f"# {FORMAT} " + json.dumps(header, separators=(",", ":"))
+    return f"# {FORMAT} " + json.dumps(header, separators=(",", ":"), default=str)
 
 
 def cell(v: Any) -> str:

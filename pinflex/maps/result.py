@@ -37,7 +37,10 @@ _VARIABLES = ("frequencies_hz", "tracked_hz", "mac_min", "mechanisms", "stiffnes
 
 
 def options_record(options: Options) -> dict[str, Any]:
-    """Options as a JSON-ready dict (stiffness as [[joint, value], ...])."""
+    """Options as a dict for JSON (stiffness as [[joint, value], ...]).
+
+    Written with ``default=str``: a field JSON cannot hold becomes text (read back as None).
+    """
     return dataclasses.asdict(options)
 
 
@@ -208,7 +211,7 @@ class MapResult:
         if self.kind == "actuators":
             a["pose"] = json.dumps(self.pose)
         if self.options is not None:
-            a["options"] = json.dumps(options_record(self.options))
+            a["options"] = json.dumps(options_record(self.options), default=str)
         if self.stiffness_frame is not None:
             a["stiffness_frame"] = self.stiffness_frame
         if self.stiffness_entry is not None:

@@ -222,8 +222,9 @@ class _NpzStore(_Store):
             reason.flat[flat] = r
         arrays = {k: v for k, v in self.arrays.live().items() if v is not None}
         extra = tracker.state() if tracker is not None else {}
-        _save_npz(self.path, {"header": np.array(json.dumps(self.header)), "done": self.done,
-                              "reason": reason.astype(str), **arrays, **extra})
+        head = np.array(json.dumps(self.header, default=str))
+        _save_npz(self.path, {"header": head, "done": self.done, "reason": reason.astype(str),
+                              **arrays, **extra})
         self._last = now
 
 
