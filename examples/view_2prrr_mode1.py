@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pinflex
-from pinflex.viz import scene as viz
+import pinflex.viz as viz
 
 HERE = Path(__file__).resolve().parent
 

@@ -20,6 +20,8 @@ import pytest
 import pinflex
 from pinflex.errors import ConfigError, MissingExtraError
 from pinflex.viz.frames import GAP_FRACTION, hermite_centreline, mode_frames
+from pinflex.viz.objects import meshcat_module
+from pinflex.viz.page import RecordingWindow
 
 ROOT = Path(__file__).resolve().parents[1]
 FIVEBAR = Path("/work/shared/third_party/example-parallel-robots/robots/5bar_linkage")
@@ -140,7 +142,7 @@ def test_html_is_self_contained_and_loops(case, tmp_path: Path) -> None:
 
     import umsgpack
 
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     robot, res = case
     out = viz.write_html(res, 2, tmp_path / "m2.html", robot=robot)
     text = out.read_text()
@@ -159,7 +161,7 @@ def test_html_is_self_contained_and_loops(case, tmp_path: Path) -> None:
 
 
 def test_png_still(case, tmp_path: Path) -> None:
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     robot, res = case
     out = viz.write_png(res, 1, tmp_path / "m1.png", robot=robot)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
@@ -171,7 +173,7 @@ def test_drives_a_pinocchio_meshcat_visualizer(case) -> None:
     import umsgpack
     from pinocchio.visualize import MeshcatVisualizer
 
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     robot, res = case
     try:
         vm = pin.buildGeomFromUrdf(robot.model, str(robot.urdf.path), pin.GeometryType.VISUAL,
@@ -179,7 +181,7 @@ def test_drives_a_pinocchio_meshcat_visualizer(case) -> None:
     except (ValueError, RuntimeError) as exc:
         pytest.skip(f"Pinocchio cannot build the visual model: {exc}")
     v = MeshcatVisualizer(robot.model, vm, vm)
-    win = viz.RecordingWindow()
+    win = RecordingWindow()
     v.initViewer(viewer=meshcat.Visualizer(window=win))
     v.loadViewerModel()
     viz.animate(res, 1, v, robot=robot)
@@ -199,7 +201,7 @@ def test_drives_a_pinocchio_meshcat_visualizer(case) -> None:
 
 
 def test_missing_mesh_is_named_and_drawn_as_a_line(case, tmp_path: Path, caplog) -> None:
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     robot, res = case
     text = robot.urdf.path.read_text()
     rigid = next(m for m in res.link_motions(1).values() if m.kind == "rigid")
@@ -222,10 +224,9 @@ def test_missing_mesh_is_named_and_drawn_as_a_line(case, tmp_path: Path, caplog)
 
 
 def test_meshcat_missing_says_how_to_install(monkeypatch) -> None:
-    from pinflex.viz import scene as viz
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(MissingExtraError, match=re.escape('pip install "pinflex[viz]"')):
-        viz._meshcat()
+        meshcat_module()
 
 
 def test_cli_view_writes_files_and_rejects_bad_modes(case, tmp_path: Path, capsys) -> None:
@@ -250,7 +251,7 @@ def test_cli_view_writes_files_and_rejects_bad_modes(case, tmp_path: Path, capsy
 
 
 def test_live_server_listens_on_localhost_only() -> None:
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -300,7 +301,7 @@ def _screenshot(page: Path, out: Path, ms: int) -> np.ndarray:
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs it)")
 def test_page_plays_in_headless_chromium(case, tmp_path: Path) -> None:
-    from pinflex.viz import scene as viz
+    import pinflex.viz as viz
     robot, res = case
     page = viz.write_html(res, 1, tmp_path / "m1.html", robot=robot, ghost=False)
     a = _screenshot(page, tmp_path / "a.png", 500)

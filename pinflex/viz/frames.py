@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from pinflex.errors import ConfigError
+from pinflex.errors import ConfigError, PinflexError
 from pinflex.io.urdf import rpy_matrix
 
 if TYPE_CHECKING:
@@ -147,6 +147,11 @@ class Frames:
         size: the robot's size (bounding-box diagonal at rest) [m].
         max_displacement: largest drawn displacement [m].
         warnings: messages about what could not be drawn as described (missing meshes).
+        beam_visuals: {flexible link: its URDF visuals} (drawn bent with the beam; a link
+            without visuals is drawn as a tube of its section).
+        beam_visual_rest: {visual name: (4, 4)} world placement at rest of each of them.
+        beam_disp: {flexible link: (m, 6)} the mode's nodal displacements (world axes,
+            before scaling); the nodes are ``rest_centrelines[link][::samples]``.
 
     """
 
@@ -170,6 +175,13 @@ class Frames:
     size: float
     max_displacement: float
     warnings: tuple[str, ...] = field(default=())
+    beam_visuals: dict[str, tuple[Visual, ...]] = field(default_factory=dict)
+    beam_visual_rest: dict[str, FloatArray] = field(default_factory=dict)
+    beam_disp: dict[str, FloatArray] = field(default_factory=dict)
+
+    def beam_node_points(self, link: str) -> FloatArray:
+        """(m, 3) rest positions of a flexible link's beam nodes [m]."""
+        return np.asarray(self.rest_centrelines[link][:: self.beams[link].samples])
 
     @property
     def n_frames(self) -> int:
@@ -453,12 +465,16 @@ def _find_robot(result: ModalResult, robot: Robot | None) -> Robot:
 
     if robot is not None:
         return robot
+    # The result keeps its Robot (issue 10); the attribute's name is read defensively
+    # while that change lands.
+    for attr in ("robot_obj", "robot"):
+        r = getattr(result, attr, None)
+        if isinstance(r, Robot):
+            return r
     r = getattr(result, "robot", None)
-    if isinstance(r, Robot):
-        return r
     try:
         return load(str(r))
-    except Exception as exc:
+    except PinflexError as exc:
         raise ConfigError(
             f"drawing a mode needs the robot's URDF: pass robot=pinflex.load(...) "
             f"(robot {r!r} is not a bundled robot)"
@@ -515,6 +531,13 @@ def mode_frames(
     visuals = tuple(v for ln, vs in visuals_by_link.items()
                     if ln not in flexible and ln in link_rest for v in vs)
     rest = {v.name: link_rest[v.link] @ v.origin for v in visuals}
+    beam_visuals: dict[str, tuple[Visual, ...]] = {}
+    beam_visual_rest: dict[str, FloatArray] = {}
+    for ln in flexible:
+        if ln in visuals_by_link and model.existFrame(ln, pin.FrameType.BODY):
+            oMl = data.oMf[model.getFrameId(ln, pin.FrameType.BODY)].homogeneous
+            beam_visuals[ln] = tuple(visuals_by_link[ln])
+            beam_visual_rest.update({v.name: oMl @ v.origin for v in visuals_by_link[ln]})
     carriers = _carriers(rob, motions)
 
     def carrier_at(ln: str, x: FloatArray) -> tuple[FloatArray, FloatArray] | None:
@@ -613,4 +636,5 @@ def mode_frames(
     return Frames(result.robot if isinstance(result.robot, str) else rob.name, result.pose,
                   mode, freq, float(amplitude), phases, scale, visuals, rest, placements,
                   link_rest, link_placements, beams, rest_c, cent, rigid, beam_nodes, size,
-                  max_disp, tuple(warnings))
+                  max_disp, tuple(warnings), beam_visuals, beam_visual_rest,
+                  {b.name: np.asarray(motions[b.name].displacements) for b in structure.beams})
