@@ -223,13 +223,22 @@ def slice_mesh(mesh: Any, nodes: FloatArray, n_slices: int, rgba: tuple[float, .
     return out
 
 
+def merge_slices(pieces: list[Slice]) -> Slice:
+    """One slice holding several (for drawing an undeformed link as one object)."""
+    offsets = np.cumsum([0] + [len(p.vertices) for p in pieces[:-1]])
+    return Slice(np.vstack([p.vertices for p in pieces]),
+                 np.vstack([p.faces + o for p, o in zip(pieces, offsets, strict=True)]),
+                 float(np.mean([p.station for p in pieces])), pieces[0].rgba, pieces[0].visual)
+
+
 def link_slices(f: Any, per_element: int | None = None
                 ) -> dict[str, list[tuple[Slice, FloatArray]]]:
     """Every flexible link's URDF visuals cut into slices, with each slice's motions.
 
     Args:
         f: the :class:`~pinflex.viz.frames.Frames` of a mode.
-        per_element: slices per beam element (default: the centreline samples).
+        per_element: slices per beam element (default: half the centreline samples,
+            at least 2).
 
     Returns:
         {flexible link: [(slice, (n, 4, 4) world-to-world motion per frame)]}; links
@@ -242,7 +251,8 @@ def link_slices(f: Any, per_element: int | None = None
     for link, visuals in f.beam_visuals.items():
         nodes = f.beam_node_points(link)
         disp = f.beam_disp[link]
-        n = (per_element or f.beams[link].samples) * (nodes.shape[0] - 1)
+        per = per_element or max(2, (f.beams[link].samples + 1) // 2)
+        n = per * (nodes.shape[0] - 1)
         pieces: list[tuple[Slice, FloatArray]] = []
         for v in visuals:
             mesh = visual_mesh(v)

@@ -33,6 +33,8 @@ ASPECT = 1.0  # framed for a square view: a wider window only adds room left and
 MARGIN = 0.92  # the farthest point lands at this fraction of the half-view
 PRESETS = {"iso": (-50.0, 30.0), "front": (-90.0, 0.0), "top": (-90.0, 89.0),
            "side": (0.0, 0.0)}
+PLANAR_RATIO = 0.2  # thinnest / middle extent (singular values) below which a robot is planar
+SPATIAL_ELEVATION = 20.0  # [deg] default view of a spatial robot
 CAMERA_CHOICES = "auto, iso, front, top, side or AZIMUTH,ELEVATION in degrees"
 
 
@@ -69,15 +71,17 @@ def parse_camera(text: str | None) -> tuple[float, float] | None:
 def view_direction(f: Frames) -> FloatArray:
     """Return a unit vector from the robot towards a camera that sees the mode's motion.
 
-    Looks along the robot's thinnest direction (a planar mechanism's normal) tilted by
-    35 degrees towards its front, so that the plane reads as a plane and not a line; when
-    the mode moves out of that plane the view is lowered (up to 65 degrees) and turned
-    towards the robot's long axis, so that the bending shows.
+    A planar mechanism (thinnest extent below 0.2 of the middle one) is seen along its
+    normal tilted by 35 degrees towards its front, so that the plane reads as a plane and
+    not a line; when the mode moves out of that plane the view is lowered (up to 65
+    degrees) and turned towards the robot's long axis, so that the bending shows. A
+    spatial robot is seen from 20 degrees above the horizontal, 35 degrees off square to
+    the mode's largest horizontal motion.
     """
     pts = [c for c in f.rest_centrelines.values()] + [M[None, :3, 3] for M in f.rest.values()]
     P = np.vstack(pts) if pts else np.zeros((2, 3))
     P = P - P.mean(0)
-    _, _, Vt = np.linalg.svd(P + 1e-12 * np.eye(P.shape[0], 3), full_matrices=False)
+    _, sv, Vt = np.linalg.svd(P + 1e-12 * np.eye(P.shape[0], 3), full_matrices=False)
     n, u = Vt[2], Vt[1]
     if n[2] < 0:
         n = -n
@@ -86,6 +90,13 @@ def view_direction(f: Frames) -> FloatArray:
     disp = [(c - f.rest_centrelines[b][None]).reshape(-1, 3) for b, c in f.centrelines.items()]
     disp += [(f.placements[k][:, :3, 3] - f.rest[k][None, :3, 3]) for k in f.placements]
     D = np.vstack(disp) if disp else np.zeros((1, 3))
+    if sv.size == 3 and sv[2] > PLANAR_RATIO * sv[1]:
+        # a spatial robot: a low three-quarter view from the side (a view from above lets
+        # a platform hide its legs), turned 35 degrees off the horizontal direction of the
+        # largest motion so that motion crosses the picture
+        _, _, Vh = np.linalg.svd(D[:, :2] + 1e-15, full_matrices=False)
+        h = math.atan2(Vh[0][1], Vh[0][0])
+        return direction_from_angles(math.degrees(h) - 90.0 + 35.0, SPATIAL_ELEVATION)
     tot = float(np.sum(D * D))
     frac = float(np.sum((D @ n) ** 2) / tot) if tot > 0 else 0.0
     a = Vt[0] if Vt[0][0] >= 0 else -Vt[0]

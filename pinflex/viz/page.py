@@ -27,6 +27,31 @@ if TYPE_CHECKING:
 __all__ = ["RecordingWindow", "static_html", "write_html", "write_modes_html"]
 
 
+def _stable_uuids(data: dict[str, Any]) -> dict[str, Any]:
+    """The command with meshcat's random uuids replaced by names made from its path.
+
+    The same object at the same path then packs to the same bytes (so a page with several
+    modes stores shared geometry once); uuids stay unique (one path, one object).
+    """
+    seen: dict[str, str] = {}
+    path = str(data.get("path", ""))
+
+    def walk(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: (rename(v) if k in ("uuid", "geometry", "material") and isinstance(
+                v, str) else walk(v)) for k, v in x.items()}
+        if isinstance(x, list):
+            return [walk(v) for v in x]
+        return x
+
+    def rename(u: str) -> str:
+        if u not in seen:
+            seen[u] = f"{path}#{len(seen)}"
+        return seen[u]
+
+    return dict(walk(data))
+
+
 class RecordingWindow:
     """A stand-in for meshcat's ``ViewerWindow`` that keeps the scene instead of sending it.
 
@@ -49,6 +74,9 @@ class RecordingWindow:
         data = command.lower()
         kind, path = data["type"], data.get("path", "")
         packed = umsgpack.packb(data)
+        if kind == "set_object":
+            data = _stable_uuids(data)
+            packed = umsgpack.packb(data)
         if kind == "set_animation":
             self._animation = packed
         elif kind == "delete":

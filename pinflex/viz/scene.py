@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pinflex.viz.bending import Slice, link_slices
+from pinflex.viz.bending import Slice, link_slices, merge_slices
 from pinflex.viz.camera import Camera, frame_camera, parse_camera, view_direction
 from pinflex.viz.camera import direction_from_angles as _direction
 from pinflex.viz.frames import Frames, mode_frames
@@ -202,6 +202,11 @@ def draw(vis: Any, f: Frames, ghost: bool = True, root: str = ROOT, visuals: boo
                 if robot:
                     drawn.transforms[path] = f.placements[v.name] @ obj[1]
         for b, pieces in slices.items():
+            if not robot:  # the ghost stands still: one object per link
+                vis[f"{root}/{layer}/beams/{b}"].set_object(
+                    slice_object(merge_slices([sl for sl, _ in pieces])),
+                    material(GHOST_GREY, op))
+                continue
             for j, (sl, T) in enumerate(pieces):
                 path = f"{root}/{layer}/beams/{b}/{j}"
                 rgba = cols.get(f"{b}/{j}", sl.rgba) if robot else GHOST_GREY
@@ -261,7 +266,8 @@ def set_camera(vis: Any, f: Frames, cam: Camera) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [X, Z, -Y])
     lo = min((c.min(0)[2] for c in f.rest_centrelines.values()), default=0.0)
     lo = min([lo] + [float(M[2, 3]) for M in f.rest.values()])
-    G = np.eye(4)
+    G = np.eye(4)  # meshcat's 20 m grid shrunk to 3 robot sizes (no far band at the horizon)
+    G[:3, :3] *= 3.0 * f.size / 20.0
     G[2, 3] = lo - cam.target[2] - 0.05 * f.size
     vis["/Grid"].set_transform(G)
     vis["/Axes"].set_property("visible", False)
