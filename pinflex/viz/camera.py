@@ -73,7 +73,7 @@ def view_direction(f: Frames) -> FloatArray:
 
     A planar mechanism (thinnest extent below 0.2 of the middle one) is seen along its
     normal tilted by 35 degrees towards its front, so that the plane reads as a plane and
-    not a line; when the mode moves out of that plane the view is lowered (up to 65
+    not a line; when the mode moves out of that plane the view is lowered (up to 50
     degrees) and turned towards the robot's long axis, so that the bending shows. A
     spatial robot is seen from 20 degrees above the horizontal, 35 degrees off square to
     the mode's largest horizontal motion.
@@ -102,7 +102,7 @@ def view_direction(f: Frames) -> FloatArray:
     a = Vt[0] if Vt[0][0] >= 0 else -Vt[0]
     side = u + frac * a
     side /= np.linalg.norm(side)
-    tilt = math.radians(35.0 + 30.0 * frac)
+    tilt = math.radians(35.0 + 15.0 * frac)
     d = math.cos(tilt) * n + math.sin(tilt) * side
     if abs(d[2]) > 0.97:  # (nearly) straight down: meshcat's orbit cannot look along up
         d = d + np.array([0.0, -0.3, 0.0])

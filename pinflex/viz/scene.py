@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from pinflex.viz.bending import Slice, link_slices, merge_slices
 from pinflex.viz.camera import Camera, frame_camera, parse_camera, view_direction
 from pinflex.viz.camera import direction_from_angles as _direction
+from pinflex.viz.colours import displacement_colours
 from pinflex.viz.frames import Frames, mode_frames
 from pinflex.viz.objects import (
     beam_segment,
@@ -41,7 +42,8 @@ if TYPE_CHECKING:
     from pinflex.results import ModalResult
     from pinflex.robot.robot import Robot
 
-__all__ = ["ModeAnimation", "animate", "camera_for", "draw", "drawn_points"]
+__all__ = ["ModeAnimation", "animate", "camera_for", "displacement_colours", "draw",
+           "drawn_points"]
 
 FloatArray = NDArray[np.float64]
 PERIOD_S = 2.0  # [s] one period of the animation on screen
@@ -111,43 +113,6 @@ def camera_for(f: Frames, camera: str | tuple[float, float] | None = None,
     angles = parse_camera(camera) if camera is None or isinstance(camera, str) else camera
     d = view_direction(f) if angles is None else _direction(*angles)
     return frame_camera(drawn_points(f, slices), d, aspect=aspect)
-
-
-def _ramp(t: float) -> tuple[float, float, float, float]:
-    """Blue (still) -> green -> yellow -> red (the mode's largest displacement)."""
-    stops = np.array([[0.17, 0.33, 0.78], [0.15, 0.68, 0.55], [0.95, 0.80, 0.15],
-                      [0.85, 0.15, 0.12]])
-    x = min(max(t, 0.0), 1.0) * (len(stops) - 1)
-    i = min(int(x), len(stops) - 2)
-    c = stops[i] + (x - i) * (stops[i + 1] - stops[i])
-    return float(c[0]), float(c[1]), float(c[2]), 1.0
-
-
-def displacement_colours(f: Frames, slices: dict[str, list[tuple[Slice, FloatArray]]]
-                         ) -> dict[str, tuple[float, float, float, float]]:
-    """Colour of each drawn piece by the largest displacement of its centre over a period.
-
-    Returns:
-        {visual name or "<link>/<slice index>" or "<link>/tube/<segment>": rgba}, scaled
-        from blue (0) to red (the largest displacement of the mode).
-
-    """
-    amp: dict[str, float] = {}
-    for v in f.visuals:
-        c = v.extent_points().mean(0)
-        p = _move(f.link_placements[v.link], c[None])[:, 0]
-        amp[v.name] = float(np.linalg.norm(p - p[0], axis=1).max())
-    for b, pieces in slices.items():
-        for j, (sl, T) in enumerate(pieces):
-            p = _move(T, sl.vertices.mean(0)[None])[:, 0]
-            amp[f"{b}/{j}"] = float(np.linalg.norm(p - p[0], axis=1).max())
-    for b, c in f.centrelines.items():
-        if b not in slices:
-            d = np.linalg.norm(c - f.rest_centrelines[b][None], axis=-1).max(0)
-            for j in range(c.shape[1] - 1):
-                amp[f"{b}/tube/{j}"] = float(max(d[j], d[j + 1]))
-    top = max(amp.values(), default=0.0)
-    return {k: _ramp(a / top if top > 0 else 0.0) for k, a in amp.items()}
 
 
 # ---------------------------------------------------------------- meshcat
