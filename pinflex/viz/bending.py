@@ -231,7 +231,13 @@ def merge_slices(pieces: list[Slice]) -> Slice:
                  float(np.mean([p.station for p in pieces])), pieces[0].rgba, pieces[0].visual)
 
 
-def link_slices(f: Any, per_element: int | None = None
+def slice_geometry(slices: dict[str, list[tuple[Slice, FloatArray]]]) -> dict[str, list[Slice]]:
+    """The cut geometry of :func:`link_slices` without its motions (to reuse for other modes)."""
+    return {b: [sl for sl, _ in pieces] for b, pieces in slices.items()}
+
+
+def link_slices(f: Any, per_element: int | None = None,
+                geometry: dict[str, list[Slice]] | None = None
                 ) -> dict[str, list[tuple[Slice, FloatArray]]]:
     """Every flexible link's URDF visuals cut into slices, with each slice's motions.
 
@@ -239,6 +245,9 @@ def link_slices(f: Any, per_element: int | None = None
         f: the :class:`~pinflex.viz.frames.Frames` of a mode.
         per_element: slices per beam element (default: half the centreline samples,
             at least 2).
+
+        geometry: the slices already cut for another mode of the same robot at the same
+            pose (:func:`slice_geometry`): only their motions are computed.
 
     Returns:
         {flexible link: [(slice, (n, 4, 4) world-to-world motion per frame)]}; links
@@ -248,6 +257,11 @@ def link_slices(f: Any, per_element: int | None = None
     from pinflex.viz.frames import GREY
 
     out: dict[str, list[tuple[Slice, FloatArray]]] = {}
+    if geometry is not None:
+        for link, cut in geometry.items():
+            nodes, disp = f.beam_node_points(link), f.beam_disp[link]
+            out[link] = [(sl, station_motions(nodes, disp, sl.station, f.scale)) for sl in cut]
+        return out
     for link, visuals in f.beam_visuals.items():
         nodes = f.beam_node_points(link)
         disp = f.beam_disp[link]

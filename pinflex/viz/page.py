@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from pinflex.errors import ConfigError
+from pinflex.viz.bending import link_slices, slice_geometry
 from pinflex.viz.frames import Frames, mode_frames
 from pinflex.viz.objects import meshcat_module
 from pinflex.viz.scene import animate
@@ -73,10 +74,9 @@ class RecordingWindow:
 
         data = command.lower()
         kind, path = data["type"], data.get("path", "")
-        packed = umsgpack.packb(data)
         if kind == "set_object":
             data = _stable_uuids(data)
-            packed = umsgpack.packb(data)
+        packed = umsgpack.packb(data)
         if kind == "set_animation":
             self._animation = packed
         elif kind == "delete":
@@ -213,12 +213,12 @@ def _write(out: Path, text: str) -> Path:
     return out
 
 
-def _record(result: ModalResult, f: Frames, ghost: bool, camera: Any, colour: str
-            ) -> list[bytes]:
+def _record(result: ModalResult, f: Frames, ghost: bool, camera: Any, colour: str,
+            slices: Any = None) -> list[bytes]:
     mc = meshcat_module()
     win = RecordingWindow()
     animate(result, f.mode, mc.Visualizer(window=win), frames=f, ghost=ghost, camera=camera,
-            colour=colour)
+            colour=colour, slices=slices)
     return win.scene_commands()
 
 
@@ -288,7 +288,9 @@ def write_modes_html(result: ModalResult, path: str | Path, modes: list[int] | N
         raise ConfigError("write_modes_html: no modes to show")
     fs = [(frames or {}).get(k) or mode_frames(result, k, n_frames, amplitude, robot)
           for k in ks]
-    recorded = [_record(result, f, ghost, camera, colour) for f in fs]
+    geometry = slice_geometry(link_slices(fs[0]))  # the same cut geometry for every mode
+    recorded = [_record(result, f, ghost, camera, colour, link_slices(f, geometry=geometry))
+                for f in fs]
     info = [{"mode": f.mode, "title": f.title, "frequency_hz": f.frequency_hz} for f in fs]
     items = []
     for f in fs:

@@ -293,6 +293,7 @@ def animate(
     camera: str | tuple[float, float] | None = None,
     colour: str = "urdf",
     frame_view: bool | None = None,
+    slices: dict[str, list[tuple[Slice, FloatArray]]] | None = None,
 ) -> ModeAnimation:
     """Play a mode in a meshcat viewer, looping.
 
@@ -316,6 +317,7 @@ def animate(
         frame_view: aim the camera, place the grid and hide the axes; default: yes for a
             ``meshcat.Visualizer``, never for a Pinocchio visualizer (the user's camera,
             grid, axes and background are theirs).
+        slices: precomputed :func:`~pinflex.viz.bending.link_slices` of ``frames``.
 
     Returns:
         The :class:`ModeAnimation` (``.viewer`` is the ``meshcat.Visualizer``; ``clear()``
@@ -334,7 +336,7 @@ def animate(
     f = frames or mode_frames(result, mode, n_frames, amplitude, robot)
     if viz is None:
         viz = mc.Visualizer()
-    slices = link_slices(f)
+    slices = link_slices(f) if slices is None else slices
     handle: ModeAnimation
     if _is_pin_visualizer(viz):
         vis = viz.viewer

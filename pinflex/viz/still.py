@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.errors import ConfigError, MissingExtraError
-from pinflex.viz.bending import link_slices, visual_mesh
+from pinflex.viz.bending import Slice, link_slices, slice_geometry, visual_mesh
 from pinflex.viz.frames import GREY, Frames, Visual, mode_frames
 from pinflex.viz.objects import INSTALL
 from pinflex.viz.scene import camera_for, displacement_colours
@@ -61,11 +61,12 @@ def _shade(rgba: tuple[float, ...], normals: FloatArray) -> FloatArray:
     return np.c_[np.clip(lam[:, None] * base[None], 0, 1), np.ones(len(lam))]
 
 
-def _panel(ax: Any, f: Frames, camera: str | None, colour: str, axes: bool) -> None:
+def _panel(ax: Any, f: Frames, camera: str | None, colour: str, axes: bool,
+           geometry: dict[str, list[Slice]] | None) -> None:
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     k = int(np.argmax(f.scale))
-    slices = link_slices(f)
+    slices = link_slices(f, geometry=geometry)
     cols = displacement_colours(f, slices) if colour == "displacement" else {}
     tris: list[FloatArray] = []
     face_cols: list[FloatArray] = []
@@ -166,12 +167,13 @@ def write_png(result: ModalResult, mode: int | list[int], path: str | Path, *,
     fig = plt.figure(figsize=(w, h))
     top = 1.0 - (0.95 if one else 0.55) / h  # room for the figure's title, in figure units
     cell_h = top / nr
+    geometry = slice_geometry(link_slices(fs[0]))  # cut once, moved per mode
     for i, f in enumerate(fs):
         r, c = divmod(i, nc)
         y0 = top - (r + 1) * cell_h
         pad = (0.0 if one else 0.35) / h  # a panel's own title line
         ax = fig.add_axes((c / nc, y0, 1.0 / nc, cell_h - pad), projection="3d")
-        _panel(ax, f, camera, colour, axes=one)
+        _panel(ax, f, camera, colour, one, geometry)
         if not one:
             fig.text((c + 0.5) / nc, y0 + cell_h - pad / 2,
                      f"mode {f.mode}: {f.frequency_hz:.4g} Hz  (x{f.amplitude:.3g})",
