@@ -409,3 +409,18 @@ def test_server_stops_when_its_viewer_is_killed() -> None:
         time.sleep(0.1)
     assert not _alive(server)
     assert port_free(port)
+
+
+def test_drawing_needs_no_robot_when_the_result_keeps_it(prrr) -> None:
+    import dataclasses
+
+    robot, res = prrr
+    orphan = dataclasses.replace(res, robot="not_a_bundled_robot")
+    with pytest.raises(ConfigError, match="robot=pinflex.load"):
+        mode_frames(orphan, 1)
+    # the attribute the result keeps its Robot in (issue 10; read with getattr)
+    kept = dataclasses.replace(res, robot="not_a_bundled_robot")
+    object.__setattr__(kept, "robot_object", robot)
+    f = mode_frames(kept, 1)
+    ref = mode_frames(res, 1, robot=robot)
+    np.testing.assert_allclose(f.centrelines["distal_1"], ref.centrelines["distal_1"])

@@ -467,7 +467,7 @@ def _find_robot(result: ModalResult, robot: Robot | None) -> Robot:
         return robot
     # The result keeps its Robot (issue 10); the attribute's name is read defensively
     # while that change lands.
-    for attr in ("robot_obj", "robot"):
+    for attr in ("robot_object", "robot_obj", "robot"):
         r = getattr(result, attr, None)
         if isinstance(r, Robot):
             return r
