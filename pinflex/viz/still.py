@@ -124,6 +124,10 @@ def _panel(ax: Any, f: Frames, camera: str | None, colour: str, axes: bool,
     ax.set_ylabel("y [m]", fontsize=8)
     ax.set_zlabel("z [m]", fontsize=8)
     ax.tick_params(labelsize=7)
+    from matplotlib.ticker import MaxNLocator
+
+    for i, axis in enumerate((ax.xaxis, ax.yaxis, ax.zaxis)):  # fewer ticks on short axes
+        axis.set_major_locator(MaxNLocator(max(2, int(round(6 * span[i] / span.max())))))
     # A flat axis (a planar robot's normal) would pile its tick labels up: drop them.
     for i, axis in enumerate((ax.xaxis, ax.yaxis, ax.zaxis)):
         if span[i] < 0.08 * float(span.max()):
