@@ -424,3 +424,30 @@ def test_drawing_needs_no_robot_when_the_result_keeps_it(prrr) -> None:
     f = mode_frames(kept, 1)
     ref = mode_frames(res, 1, robot=robot)
     np.testing.assert_allclose(f.centrelines["distal_1"], ref.centrelines["distal_1"])
+
+
+def test_a_flexible_link_without_visuals_is_drawn_as_a_tube(prrr) -> None:
+    import dataclasses
+
+    import meshcat
+    import umsgpack
+
+    from pinflex.viz.page import RecordingWindow
+
+    robot, res = prrr
+    f = dataclasses.replace(mode_frames(res, 1, robot=robot), beam_visuals={},
+                            beam_visual_rest={})
+    win = RecordingWindow()
+    viz.animate(res, 1, meshcat.Visualizer(window=win), frames=f)
+    anim = umsgpack.unpackb(win.scene_commands()[-1])
+    paths = {a["path"] for a in anim["animations"]}
+    for b in res.assembly.structure.beams:  # one tube segment per centreline sample
+        tubes = {p for p in paths if f"/beams/{b.name}/tube/" in p}
+        assert len(tubes) == f.centrelines[b.name].shape[1] - 1
+    # and the camera bound widens the centreline by the section's radius
+    P = drawn_points(f)
+    c = np.concatenate(list(f.centrelines.values()), axis=1)
+    r = max(max(bd.dims) for bd in f.beams.values())
+    for ax in range(3):
+        assert P[..., ax].max() >= c[..., ax].max() + r - 1e-12
+        assert P[..., ax].min() <= c[..., ax].min() - r + 1e-12
