@@ -1,23 +1,61 @@
-"""A small reader of the URDF facts Pinocchio does not keep per link.
+"""The URDF facts pinflex reads itself, through yourdfpy, checked before anyone uses them.
 
-Pinocchio merges links joined by fixed joints and keeps no collision primitive sizes
-per link; pinflex needs each link's own inertial and collision primitive, and it must
-refuse a link with two parents (Pinocchio silently keeps one of them).
+Pinocchio builds the kinematic tree (:mod:`pinflex.robot.robot`); it merges links joined
+by fixed joints and keeps no per-link geometry, so pinflex reads each link's inertial,
+visuals and collisions, and the joints' types, parents, children, axes and limits here.
+yourdfpy parses each ``<link>``, ``<joint>`` and ``<material>`` element; this module
+checks every value it will use (finite numbers, positive inertias obeying the triangle
+inequality, non-zero axes, known joint types, unique names, a tree with one root) so
+that a bad file is one line naming the file, the link or joint and the value, before
+Pinocchio's C++ parser sees it. Mesh names are resolved by :mod:`pinflex.io.meshes`,
+inside the robot's package and the package paths the user names only.
 """
 
 from __future__ import annotations
 
+import logging
 import math
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.errors import InputFileError, ModelError
+from pinflex.io.meshes import package_roots, resolve_mesh
 
 FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+# yourdfpy's element parsers raise these on a malformed value or a missing attribute
+_PARSE_ERRORS = (ValueError, TypeError, KeyError, IndexError, AttributeError)
+
+
+@dataclass(frozen=True)
+class GeometryInfo:
+    """One ``<visual>`` or ``<collision>`` of a link.
+
+    Attributes:
+        kind: "box", "cylinder", "sphere" or "mesh".
+        size: box (x, y, z); cylinder (radius, length); sphere (radius,); mesh scale
+            (sx, sy, sz) [m or -].
+        origin: (4, 4) placement in the link frame.
+        filename: the mesh name as written in the URDF ("" for primitives).
+        mesh: the resolved mesh file (inside the allowed roots), or None.
+        missing: why ``mesh`` is None for a mesh ("" otherwise).
+        rgba: colour of a visual (its material, or the named material), or None.
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    origin: FloatArray
+    filename: str = ""
+    mesh: Path | None = None
+    missing: str = ""
+    rgba: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -32,6 +70,8 @@ class LinkInfo:
         collision: first collision primitive as (type, size, origin 4x4), or None;
             type is "cylinder" (size = (radius, length)), "box" (size = (x, y, z)),
             "sphere" (radius,) or "mesh" (()).
+        visuals: every ``<visual>``.
+        collisions: every ``<collision>``.
     """
 
     name: str
@@ -39,39 +79,49 @@ class LinkInfo:
     com: FloatArray
     inertia: FloatArray
     collision: tuple[str, tuple[float, ...], FloatArray] | None
+    visuals: tuple[GeometryInfo, ...] = ()
+    collisions: tuple[GeometryInfo, ...] = ()
 
 
 @dataclass(frozen=True)
 class JointInfo:
-    """One URDF joint: name, type, parent link, child link."""
+    """One URDF joint: name, type, parent link, child link (and its placement, axis, limits).
+
+    Attributes:
+        origin: (4, 4) placement of the joint frame in the parent link frame (None: unknown).
+        axis: (3,) unit axis in the joint frame (None: unknown or fixed).
+        lower: lower limit [m or rad], or None.
+        upper: upper limit [m or rad], or None.
+    """
 
     name: str
     type: str
     parent: str
     child: str
+    origin: FloatArray | None = None
+    axis: FloatArray | None = None
+    lower: float | None = None
+    upper: float | None = None
 
 
 @dataclass(frozen=True)
 class UrdfInfo:
-    """Per-link data and the joint list of a URDF file."""
+    """Per-link data and the joint list of a URDF file.
+
+    Attributes:
+        path: the URDF file.
+        name: ``<robot name>``.
+        links, joints: by name, in file order.
+        root: the root link.
+        package_path: directories meshes may be read from (the robot's package first).
+    """
 
     path: Path
     name: str
     links: dict[str, LinkInfo]
     joints: dict[str, JointInfo]
     root: str
-
-
-def _floats(text: str | None, n: int, default: float, where: str) -> FloatArray:
-    if text is None:
-        return np.full(n, default)
-    try:
-        vals = np.array([float(t) for t in text.split()])
-    except ValueError as exc:
-        raise InputFileError(f"{where}: {text!r} is not a list of {n} numbers") from exc
-    if vals.size != n:
-        raise InputFileError(f"{where}: {text!r} is not a list of {n} numbers")
-    return vals
+    package_path: tuple[Path, ...] = field(default=())
 
 
 def rpy_matrix(rpy: FloatArray) -> FloatArray:
@@ -86,89 +136,237 @@ def rpy_matrix(rpy: FloatArray) -> FloatArray:
     ])
 
 
-def _origin(el: ET.Element | None, where: str) -> FloatArray:
-    H = np.eye(4)
-    if el is None:
-        return H
-    H[:3, 3] = _floats(el.get("xyz"), 3, 0.0, f"{where} origin xyz")
-    H[:3, :3] = rpy_matrix(_floats(el.get("rpy"), 3, 0.0, f"{where} origin rpy"))
-    return H
+def _finite(value: Any, shape: tuple[int, ...], where: str, what: str) -> FloatArray:
+    a = np.asarray(value, dtype=float)
+    if a.shape != shape:
+        raise InputFileError(f"{where}: {what} has {a.size} values, expected {int(np.prod(shape))}")
+    if not np.all(np.isfinite(a)):
+        raise InputFileError(
+            f"{where}: {what} {np.round(a, 9).tolist()} is not finite (NaN or inf)"
+        )
+    return a
 
 
-def read_urdf(path: Path) -> UrdfInfo:
-    """Read links, inertials, collision primitives and joints of a URDF file.
+def _origin(H: Any, where: str) -> FloatArray:
+    if H is None:
+        return np.eye(4)
+    return _finite(H, (4, 4), where, "origin xyz/rpy").copy()
+
+
+def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
+    """A mass >= 0 and an inertia that a rigid body can have.
+
+    Zero inertia (a point mass) is accepted; otherwise the principal moments must be
+    positive and obey the triangle inequality (each at most the sum of the other two).
 
     Raises:
-        InputFileError: the file is missing or is not a URDF.
-        ModelError: a link has two parents, a joint names an unknown link, or the tree
-            has no single root.
+        ModelError: naming ``where`` and the values.
     """
+    if mass < 0.0:
+        raise ModelError(f"{where}: negative mass {mass} [kg]")
+    if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(inertia).max())):
+        raise ModelError(f"{where}: inertia is not symmetric")
+    if not np.any(inertia):
+        return
+    ev = np.linalg.eigvalsh(inertia)
+    tol = 1e-9 * float(np.abs(ev).max())
+    if ev[0] <= tol:
+        raise ModelError(
+            f"{where}: inertia is not positive definite (principal moments "
+            f"{np.array2string(ev, precision=4)} [kg m^2])"
+        )
+    if ev[0] + ev[1] < ev[2] - tol:
+        raise ModelError(
+            f"{where}: inertia breaks the triangle inequality (principal moments "
+            f"{np.array2string(ev, precision=4)} [kg m^2]: {ev[0]:.4g} + {ev[1]:.4g} < {ev[2]:.4g})"
+        )
+
+
+def _geometry(g: Any, where: str, urdf_path: Path, roots: Sequence[Path],
+              colours: dict[str, tuple[float, float, float, float]]) -> GeometryInfo:
+    H = _origin(g.origin, where)
+    geo = g.geometry
+    rgba = None
+    mat = getattr(g, "material", None)
+    if mat is not None:
+        if mat.color is not None:
+            rgba = tuple(float(c) for c in _finite(mat.color.rgba, (4,), where, "rgba"))
+        elif mat.name in colours:
+            rgba = colours[mat.name]
+    if geo.box is not None:
+        size = tuple(_finite(geo.box.size, (3,), where, "box size"))
+        kind = "box"
+    elif geo.cylinder is not None:
+        size = tuple(_finite([geo.cylinder.radius, geo.cylinder.length], (2,), where,
+                             "cylinder radius/length"))
+        kind = "cylinder"
+    elif geo.sphere is not None:
+        size = tuple(_finite([geo.sphere.radius], (1,), where, "sphere radius"))
+        kind = "sphere"
+    else:
+        m = geo.mesh
+        s = np.ones(3) if m.scale is None else np.broadcast_to(np.asarray(m.scale, float), (3,))
+        size = tuple(_finite(s, (3,), where, "mesh scale"))
+        if not all(size):
+            raise InputFileError(f"{where}: mesh scale {list(size)} has a zero factor")
+        fn = m.filename or ""
+        if not fn:
+            raise InputFileError(f"{where}: <mesh> without a filename")
+        res = resolve_mesh(fn, urdf_path, roots)
+        return GeometryInfo("mesh", size, H, fn, res.path, res.reason, rgba)  # type: ignore[arg-type]
+    if min(size) <= 0.0:
+        raise InputFileError(f"{where}: {kind} size {list(size)} must be > 0 [m]")
+    return GeometryInfo(kind, size, H, rgba=rgba)  # type: ignore[arg-type]
+
+
+_VECTORS = {"xyz": 3, "rpy": 3, "size": 3, "rgba": 4}
+
+
+def _check_vectors(el: Any, where: str) -> None:
+    """Vector attributes (xyz, rpy, size, rgba) of an element and its children: n numbers."""
+    for sub in el.iter():
+        for key, n in _VECTORS.items():
+            text = sub.get(key)
+            if text is None:
+                continue
+            toks = text.replace(",", " ").split()
+            try:
+                [float(t) for t in toks]
+            except ValueError:
+                toks = []
+            if len(toks) != n:
+                raise InputFileError(
+                    f"{where}: <{sub.tag}> {key}={text!r} is not a list of {n} numbers"
+                )
+
+
+def _parse(fn: Any, el: Any, where: str) -> Any:
+    _check_vectors(el, where)
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):
+            return fn(el)
+    except _PARSE_ERRORS as exc:
+        raise InputFileError(f"{where}: malformed ({exc})") from exc
+
+
+def read_urdf(path: Path, package_dir: Path | None = None,
+              package_path: Sequence[str | Path] = ()) -> UrdfInfo:
+    """Read and check the links, inertials, geometry and joints of a URDF file.
+
+    Args:
+        path: the URDF file.
+        package_dir: the robot's package directory (default: the URDF's directory).
+        package_path: more package directories meshes may come from (``ROS_PACKAGE_PATH``
+            is added).
+
+    Raises:
+        InputFileError: the file is missing, is not a URDF, or holds a malformed or
+            non-finite value (naming the link or joint).
+        ModelError: duplicate names, unknown joint type, zero axis, an impossible
+            inertia, a link with two parents, a joint naming an unknown link, or no
+            single root.
+    """
+    from lxml import etree
+    from yourdfpy import URDF
+
     if not path.is_file():
         raise InputFileError(f"{path}: URDF file not found")
     try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
+        root = etree.parse(str(path), etree.XMLParser(remove_blank_text=True)).getroot()
+    except (etree.XMLSyntaxError, OSError) as exc:
         raise InputFileError(f"{path}: not valid XML ({exc})") from exc
     if root.tag != "robot":
         raise InputFileError(f"{path}: the root element is <{root.tag}>, not <robot>")
+    etree.strip_tags(root, etree.Comment)
+    roots = package_roots(package_dir or path.parent, package_path)
+    f = path.name
+    colours: dict[str, tuple[float, float, float, float]] = {}
+    for el in root.findall("material"):
+        m = _parse(URDF._parse_material, el, f"{f}: material {el.get('name')!r}")
+        if m.name and m.color is not None:
+            c = _finite(m.color.rgba, (4,), f"{f}: material {m.name!r}", "rgba")
+            colours[m.name] = (float(c[0]), float(c[1]), float(c[2]), float(c[3]))
     links: dict[str, LinkInfo] = {}
     for el in root.findall("link"):
-        name = el.get("name", "")
-        where = f"{path.name}: link {name!r}"
-        mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
-        inert = el.find("inertial")
-        if inert is not None:
-            m = inert.find("mass")
-            mass = float(m.get("value", "0")) if m is not None else 0.0
-            Ho = _origin(inert.find("origin"), where)
-            com = Ho[:3, 3]
-            ie = inert.find("inertia")
-            if ie is not None:
-                g = {k: float(ie.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-                Ic = np.array([[g["ixx"], g["ixy"], g["ixz"]],
-                               [g["ixy"], g["iyy"], g["iyz"]],
-                               [g["ixz"], g["iyz"], g["izz"]]])
-                inertia = Ho[:3, :3] @ Ic @ Ho[:3, :3].T
-        if mass < 0:
-            raise ModelError(f"{where}: negative mass {mass}")
-        links[name] = LinkInfo(name, mass, com, inertia, _collision(el, where))
+        name = el.get("name")
+        where = f"{f}: link {name!r}"
+        if not name:
+            raise InputFileError(f"{f}: a <link> has no name")
+        if name in links:
+            raise ModelError(f"{f}: link name {name!r} is used twice")
+        lk = _parse(URDF._parse_link, el, where)
+        links[name] = _link(lk, where, path, roots, colours)
     joints: dict[str, JointInfo] = {}
     parents: dict[str, str] = {}
     for el in root.findall("joint"):
-        name = el.get("name", "")
-        p, c = el.find("parent"), el.find("child")
-        if p is None or c is None:
-            raise InputFileError(f"{path.name}: joint {name!r} lacks <parent> or <child>")
-        pl, cl = p.get("link", ""), c.get("link", "")
-        for lk in (pl, cl):
+        name = el.get("name")
+        if not name:
+            raise InputFileError(f"{f}: a <joint> has no name")
+        where = f"{f}: joint {name!r}"
+        if name in joints:
+            raise ModelError(f"{f}: joint name {name!r} is used twice")
+        if el.find("parent") is None or el.find("child") is None:
+            raise InputFileError(f"{where} lacks <parent> or <child>")
+        j = _parse(URDF._parse_joint, el, where)
+        ji = _joint(j, where)
+        for lk in (ji.parent, ji.child):
             if lk not in links:
-                raise ModelError(f"{path.name}: joint {name!r} names unknown link {lk!r}")
-        if cl in parents:
+                raise ModelError(f"{where} names unknown link {lk!r}")
+        if ji.child in parents:
             raise ModelError(
-                f"{path.name}: link {cl!r} has two parents (joints {parents[cl]!r} and {name!r}); "
-                f"a URDF is a tree: close the loop in robot.yaml instead"
+                f"{f}: link {ji.child!r} has two parents (joints {parents[ji.child]!r} and "
+                f"{name!r}); a URDF is a tree: close the loop in robot.yaml instead"
             )
-        parents[cl] = name
-        joints[name] = JointInfo(name, el.get("type", ""), pl, cl)
-    roots = [n for n in links if n not in parents]
-    if len(roots) != 1:
-        raise ModelError(f"{path.name}: expected one root link, found {len(roots)}: {roots[:5]}")
-    return UrdfInfo(path, root.get("name", path.stem), links, joints, roots[0])
+        parents[ji.child] = name
+        joints[name] = ji
+    tops = [n for n in links if n not in parents]
+    if len(tops) != 1:
+        raise ModelError(f"{f}: expected one root link, found {len(tops)}: {tops[:5]}")
+    return UrdfInfo(path, root.get("name") or path.stem, links, joints, tops[0], roots)
 
 
-def _collision(el: ET.Element, where: str) -> tuple[str, tuple[float, ...], FloatArray] | None:
-    col = el.find("collision")
-    if col is None:
-        return None
-    geo = col.find("geometry")
-    if geo is None or len(geo) == 0:
-        return None
-    g = geo[0]
-    H = _origin(col.find("origin"), where)
-    if g.tag == "cylinder":
-        return "cylinder", (float(g.get("radius", "0")), float(g.get("length", "0"))), H
-    if g.tag == "box":
-        return "box", tuple(_floats(g.get("size"), 3, 0.0, f"{where} box size")), H
-    if g.tag == "sphere":
-        return "sphere", (float(g.get("radius", "0")),), H
-    return g.tag, (), H
+def _link(lk: Any, where: str, path: Path, roots: Sequence[Path],
+          colours: dict[str, tuple[float, float, float, float]]) -> LinkInfo:
+    mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
+    if lk.inertial is not None:
+        w = f"{where} <inertial>"
+        mass = float(_finite(lk.inertial.mass if lk.inertial.mass is not None else 0.0, (),
+                             w, "mass"))
+        Ho = _origin(lk.inertial.origin, w)
+        com = Ho[:3, 3].copy()
+        if lk.inertial.inertia is not None:
+            Ic = _finite(lk.inertial.inertia, (3, 3), w, "inertia")
+            inertia = Ho[:3, :3] @ Ic @ Ho[:3, :3].T
+            check_inertia(mass, Ic, w)
+        elif mass < 0.0:
+            raise ModelError(f"{w}: negative mass {mass} [kg]")
+    vis = tuple(_geometry(v, f"{where} <visual>", path, roots, colours) for v in lk.visuals)
+    col = tuple(_geometry(c, f"{where} <collision>", path, roots, colours)
+                for c in lk.collisions)
+    first = None
+    if col:
+        g = col[0]
+        first = (g.kind, () if g.kind == "mesh" else g.size, g.origin)
+    return LinkInfo(lk.name, mass, com, inertia, first, vis, col)
+
+
+def _joint(j: Any, where: str) -> JointInfo:
+    if j.type not in JOINT_TYPES:
+        raise ModelError(f"{where}: type {j.type!r} is unknown; valid: {', '.join(JOINT_TYPES)}")
+    H = _origin(j.origin, where)
+    axis = None
+    if j.type != "fixed":
+        a = _finite(j.axis, (3,), where, "axis xyz")
+        n = float(np.linalg.norm(a))
+        if n <= 1e-12:
+            raise ModelError(f"{where}: axis xyz {a.tolist()} is zero (give a direction)")
+        axis = a / n
+    lo = up = None
+    if j.limit is not None and j.type in ("revolute", "prismatic"):
+        for v, key in ((j.limit.lower, "lower"), (j.limit.upper, "upper")):
+            if v is not None and math.isnan(v):
+                raise InputFileError(f"{where}: limit {key} is NaN")
+        lo, up = j.limit.lower, j.limit.upper
+        if lo is not None and up is not None and lo > up:
+            raise ModelError(f"{where}: limit lower {lo} > upper {up}")
+    return JointInfo(j.name, j.type, j.parent, j.child, H, axis, lo, up)

@@ -8,6 +8,7 @@ the per-link facts Pinocchio merges away; :mod:`pinflex.io.package` reads the si
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ import pinocchio as pin
 from pinflex.errors import ConfigError, InputFileError, ModelError
 from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
 from pinflex.io.urdf import UrdfInfo, read_urdf
+from pinflex.robot.quiet import build_model
 
 log = logging.getLogger(__name__)
 
@@ -103,6 +105,7 @@ def load(
     path: str | Path,
     closures: str | Path | None = None,
     flex: str | Path | dict[str, Any] | None = None,
+    package_dir: str | Path | Sequence[str | Path] | None = None,
 ) -> Robot:
     """Load a robot package.
 
@@ -111,6 +114,8 @@ def load(
             name of a bundled robot (see :func:`pinflex.bundled_robots`).
         closures: robot.yaml path (default: the one in the directory, if any).
         flex: flex.toml path or an equivalent dict (default: the one in the directory).
+        package_dir: package directories (one or several) meshes may also be read from,
+            besides the robot's own directory and ``ROS_PACKAGE_PATH``.
 
     Returns:
         The :class:`Robot`.
@@ -130,13 +135,11 @@ def load(
         Path(closures) if closures else None,
         Path(flex) if isinstance(flex, (str, Path)) else flex,
     )
-    info = read_urdf(urdf_path)
+    extra = ([package_dir] if isinstance(package_dir, (str, Path)) else list(package_dir or []))
+    info = read_urdf(urdf_path, pkg, extra)
     cl = read_closures(cl_path)
     fx = read_flex(flex_src)
-    try:
-        model = pin.buildModelFromUrdf(str(urdf_path))
-    except (RuntimeError, ValueError) as exc:
-        raise InputFileError(f"{urdf_path}: Pinocchio cannot read it ({exc})") from exc
+    model = build_model(urdf_path)
     if cl.replace:
         model = _replace_joints(model, cl.replace, cl.source)
     frame_link = _frame_links(model, info)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import logging
 import math
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,7 +29,6 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.errors import ConfigError, PinflexError
-from pinflex.io.urdf import rpy_matrix
 
 if TYPE_CHECKING:
     from pinflex.core.structure import Beam
@@ -222,150 +220,73 @@ class Frames:
 def mesh_bounds(path: Path) -> tuple[FloatArray, FloatArray] | None:
     """(min, max) corners of a mesh file's vertices [file units], or None if unreadable.
 
-    Reads STL (binary or ASCII) and OBJ directly; other formats through ``trimesh`` if
-    it is installed.
+    Read by :func:`pinflex.io.meshes.mesh_bounds` (trimesh; an unreadable file is logged).
     """
-    try:
-        ext = path.suffix.lower()
-        if ext == ".stl":
-            raw = path.read_bytes()
-            if raw[:5] == b"solid" and b"facet" in raw[:400]:
-                v = np.array([ln.split()[1:4] for ln in raw.decode("ascii", "replace").splitlines()
-                              if ln.strip().startswith("vertex")], dtype=float)
-            else:
-                n = int(np.frombuffer(raw[80:84], dtype="<u4")[0])
-                rec = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
-                v = np.frombuffer(raw[84:84 + 50 * n], dtype=rec)["v"].reshape(-1, 3)
-        elif ext == ".obj":
-            v = np.array([ln.split()[1:4] for ln in path.read_text("utf-8", "replace").splitlines()
-                          if ln.startswith("v ")], dtype=float)
-        else:
-            import trimesh
+    from pinflex.io.meshes import mesh_bounds as _bounds
 
-            b = trimesh.load(str(path), force="mesh").bounds
-            return np.asarray(b[0], dtype=float), np.asarray(b[1], dtype=float)
-    except Exception:  # an unreadable mesh only loses its extent in the size estimate
-        return None
-    if v.size == 0:
-        return None
-    return v.min(0).astype(float), v.max(0).astype(float)
+    return _bounds(path)
 
 
 def resolve_mesh(filename: str, urdf_path: Path, package_dir: Path | None) -> Path | None:
-    """Find a URDF mesh file: ``package://NAME/rest``, ``file://``, absolute or relative.
+    """Find a URDF mesh file inside the robot's package (or ``ROS_PACKAGE_PATH``).
 
-    ``package://NAME/rest`` is looked up as ``DIR/rest``, ``DIR/NAME/rest`` and
-    ``ANCESTOR/NAME/rest`` for the robot directory ``DIR`` and its ancestors.
+    See :func:`pinflex.io.meshes.resolve_mesh`: names leading outside the package are
+    refused (None).
 
     Returns:
         The existing file, or None.
 
     """
-    base = package_dir or urdf_path.parent
-    cands: list[Path] = []
-    if filename.startswith("package://"):
-        rest = filename[len("package://"):]
-        pkg, _, rel = rest.partition("/")
-        cands += [base / rel, base / pkg / rel, urdf_path.parent / rel]
-        cands += [a / pkg / rel for a in base.resolve().parents]
-        cands += [a / rel for a in base.resolve().parents if a.name == pkg]
-    elif filename.startswith("file://"):
-        cands.append(Path(filename[len("file://"):]))
-    else:
-        p = Path(filename)
-        cands += [p] if p.is_absolute() else [urdf_path.parent / p, base / p]
-    return next((c for c in cands if c.is_file()), None)
+    from pinflex.io.meshes import package_roots
+    from pinflex.io.meshes import resolve_mesh as _resolve
 
-
-def _vec(text: str | None, n: int, default: float) -> FloatArray:
-    if not text:
-        return np.full(n, default)
-    try:
-        v = np.array([float(t) for t in text.split()])
-    except ValueError:
-        return np.full(n, default)
-    return v if v.size == n else np.full(n, default)
-
-
-def _rgba(text: str | None) -> tuple[float, float, float, float]:
-    r, g, b, a = (float(x) for x in _vec(text, 4, 1.0))
-    return r, g, b, a
-
-
-def _origin(el: ET.Element | None) -> FloatArray:
-    H = np.eye(4)
-    if el is not None:
-        H[:3, 3] = _vec(el.get("xyz"), 3, 0.0)
-        H[:3, :3] = rpy_matrix(_vec(el.get("rpy"), 3, 0.0))
-    return H
+    return _resolve(filename, urdf_path, package_roots(package_dir or urdf_path.parent)).path
 
 
 def read_visuals(
-    urdf_path: Path, package_dir: Path | None
+    urdf_path: Path, package_dir: Path | None, package_path: tuple[Path, ...] = ()
 ) -> tuple[dict[str, list[Visual]], list[str]]:
-    """Read every link's ``<visual>`` elements (primitives and meshes).
+    """Every link's ``<visual>`` elements (primitives and meshes), from the URDF reader.
 
-    A mesh that cannot be found is reported in the returned warnings and replaced by a
-    "line" visual from the link's origin to its child joints.
+    The URDF is read by :func:`pinflex.io.urdf.read_urdf` (yourdfpy). A mesh that cannot
+    be found, or whose name leads outside the robot's package and the package paths
+    given, is reported in the returned warnings and replaced by a "line" visual from the
+    link's origin to its child joints; nothing outside is read.
 
     Args:
         urdf_path: the URDF file.
-        package_dir: directory to resolve ``package://`` paths from (default: the URDF's).
+        package_dir: the robot's package directory (default: the URDF's).
+        package_path: more package directories meshes may come from.
 
     Returns:
         ({link: visuals}, warnings).
 
     """
-    root = ET.parse(urdf_path).getroot()
-    colours: dict[str, tuple[float, float, float, float]] = {}
-    for m in root.findall("material"):
-        c = m.find("color")
-        if c is not None and m.get("name"):
-            colours[m.get("name", "")] = _rgba(c.get("rgba"))
+    from pinflex.io.urdf import read_urdf
+
+    info = read_urdf(urdf_path, package_dir, package_path)
     kids: dict[str, list[FloatArray]] = {}
-    for j in root.findall("joint"):
-        p = j.find("parent")
-        if p is not None:
-            kids.setdefault(p.get("link", ""), []).append(_origin(j.find("origin"))[:3, 3])
+    for j in info.joints.values():
+        H = np.eye(4) if j.origin is None else j.origin
+        kids.setdefault(j.parent, []).append(H[:3, 3])
     out: dict[str, list[Visual]] = {}
     warnings: list[str] = []
-    for link in root.findall("link"):
-        ln = link.get("name", "")
+    for ln, li in info.links.items():
         vis: list[Visual] = []
-        for k, v in enumerate(link.findall("visual")):
-            geo = v.find("geometry")
-            if geo is None or len(geo) == 0:
-                continue
-            g = geo[0]
-            H = _origin(v.find("origin"))
-            rgba = GREY
-            mat = v.find("material")
-            if mat is not None:
-                c = mat.find("color")
-                if c is not None:
-                    rgba = _rgba(c.get("rgba"))
-                elif mat.get("name") in colours:
-                    rgba = colours[mat.get("name", "")]
+        for k, g in enumerate(li.visuals):
             name = f"{ln}_{k}"
-            if g.tag == "box":
-                vis.append(Visual(name, ln, "box", tuple(_vec(g.get("size"), 3, 0.0)), H, rgba))
-            elif g.tag == "cylinder":
-                size = (float(g.get("radius", "0")), float(g.get("length", "0")))
-                vis.append(Visual(name, ln, "cylinder", size, H, rgba))
-            elif g.tag == "sphere":
-                vis.append(Visual(name, ln, "sphere", (float(g.get("radius", "0")),), H, rgba))
-            elif g.tag == "mesh":
-                fn = g.get("filename", "")
-                path = resolve_mesh(fn, urdf_path, package_dir)
-                if path is None:
-                    msg = f"{urdf_path.name}: link {ln!r}: mesh {fn!r} not found; drawn as a line"
-                    warnings.append(msg)
-                    log.warning(msg)
-                    pts = np.array([np.zeros(3), H[:3, 3], *kids.get(ln, [])])
-                    vis.append(Visual(name, ln, "line", (), np.eye(4), rgba, None, pts))
-                else:
-                    scale = tuple(_vec(g.get("scale"), 3, 1.0))
-                    vis.append(Visual(name, ln, "mesh", scale, H, rgba, path))
+            rgba = g.rgba or GREY
+            if g.kind != "mesh":
+                vis.append(Visual(name, ln, g.kind, g.size, g.origin, rgba))
+            elif g.mesh is None:
+                msg = (f"{urdf_path.name}: link {ln!r}: mesh {g.filename!r} skipped "
+                       f"({g.missing}); drawn as a line")
+                warnings.append(msg)
+                log.warning(msg)
+                pts = np.array([np.zeros(3), g.origin[:3, 3], *kids.get(ln, [])])
+                vis.append(Visual(name, ln, "line", (), np.eye(4), rgba, None, pts))
+            else:
+                vis.append(Visual(name, ln, "mesh", g.size, g.origin, rgba, g.mesh))
         if vis:
             out[ln] = vis
     return out, warnings
@@ -527,7 +448,8 @@ def mode_frames(
         if ln in flexible or not model.existFrame(ln, pin.FrameType.BODY):
             continue
         link_rest[ln] = data.oMf[model.getFrameId(ln, pin.FrameType.BODY)].homogeneous.copy()
-    visuals_by_link, warnings = read_visuals(rob.urdf.path, rob.package_dir)
+    visuals_by_link, warnings = read_visuals(rob.urdf.path, rob.package_dir,
+                                              rob.urdf.package_path)
     visuals = tuple(v for ln, vs in visuals_by_link.items()
                     if ln not in flexible and ln in link_rest for v in vs)
     rest = {v.name: link_rest[v.link] @ v.origin for v in visuals}
