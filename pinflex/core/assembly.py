@@ -275,7 +275,8 @@ class BeamMatrices:
 
 @lru_cache(maxsize=1024)
 def _local_link(
-    lengths: tuple[float, ...], section: Section, material: Material, theory: str, lumped: bool
+    lengths: tuple[float, ...], section: Section, material: Material, theory: str, lumped: bool,
+    sections: tuple[Section, ...] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """A straight beam's assembled stiffness and mass in its local axes (cached).
 
@@ -284,11 +285,11 @@ def _local_link(
     """
     L = np.array(lengths)
     n = L.size
-    ky, kz = section.shear_factors(material.nu)
-    props = beam_elements.ElementProps(
-        L, *(np.full(n, v) for v in (section.A, section.Iy, section.Iz, section.J, material.E,
-                                     material.G, material.rho, ky, kz))
-    )
+    secs = sections if sections is not None else (section,) * n  # per element
+    ky, kz = np.array([s.shear_factors(material.nu) for s in secs]).T
+    A, Iy, Iz, J = (np.array([getattr(s, a) for s in secs]) for a in ("A", "Iy", "Iz", "J"))
+    E, G, rho = (np.full(n, v) for v in (material.E, material.G, material.rho))
+    props = beam_elements.ElementProps(L, A, Iy, Iz, J, E, G, rho, ky, kz)
     K = beam_elements.assemble_chain(beam_elements.local_stiffness(props, theory))
     M = beam_elements.assemble_chain(beam_elements.local_mass(props, theory, lumped=lumped))
     K.flags.writeable = False
@@ -304,7 +305,8 @@ def local_link_matrices(b: Beam) -> tuple[FloatArray, FloatArray]:
     if np.any(L <= 1e-12):
         raise ModelError(f"link {b.name!r}: zero-length beam element")
     key = tuple(np.round(L, 12).tolist())
-    return _local_link(key, b.section, b.material, b.theory, b.mass_model == "lumped")
+    return _local_link(key, b.section, b.material, b.theory, b.mass_model == "lumped",
+                       b.sections)
 
 
 def beam_axes(b: Beam) -> FloatArray:

@@ -79,8 +79,9 @@ class Section:
         J: torsion constant [m^4] (St-Venant; the torsional *inertia* uses Iy + Iz).
         ky: shear-area factor along local y [-] (None: from the shape, Cowper's formula).
         kz: shear-area factor along local z [-].
-        shape: "circle", "tube", "rectangle" or "explicit".
+        shape: "circle", "tube", "rectangle", "explicit" or "mesh" (cut from a mesh).
         dims: the shape's dimensions [m], e.g. (radius,) or (outer, inner) or (width, height).
+        source: where the values came from, for reports (e.g. the mesh file and stations).
     """
 
     A: float
@@ -91,6 +92,7 @@ class Section:
     kz: float | None = None
     shape: str = "explicit"
     dims: tuple[float, ...] = ()
+    source: str = ""
 
     def shear_factors(self, nu: float) -> tuple[float, float]:
         """Shear-area factors (ky, kz) [-], from the shape (Cowper 1966) when not given.

@@ -52,6 +52,8 @@ class Beam:
         recovery: optional (stations (f,) [m] from node 0 along the beam, Psi (6 f, 6 m + e))
             giving a finer mesh's displacements in ``axes`` from the link's coordinates.
         kind: ``"elements"``, ``"superelement"``, ``"reduced"`` or ``"continuous"``.
+        sections: optional per-element sections (m - 1 of them, node i to i + 1) of a
+            tapered or stepped link; None: ``section`` everywhere.
     """
 
     name: str
@@ -68,6 +70,7 @@ class Beam:
     n_internal: int = 0
     recovery: tuple[FloatArray, FloatArray] | None = None
     kind: str = "elements"
+    sections: tuple[Section, ...] | None = None
 
     @property
     def size(self) -> int:
@@ -250,6 +253,11 @@ class Structure:
                 raise ModelError(
                     f"link {b.name!r}: zero-length beam (its two attachment points coincide "
                     f"at {np.round(b.nodes[0], 6).tolist()} m); give its ends in flex.toml"
+                )
+            if b.sections is not None and len(b.sections) != b.nodes.shape[0] - 1:
+                raise ModelError(
+                    f"beam {b.name!r}: {len(b.sections)} sections for "
+                    f"{b.nodes.shape[0] - 1} elements"
                 )
             if b.mass_model not in MASS_MODELS:
                 raise ModelError(

@@ -15,6 +15,7 @@ The robot is a loaded one; the structure is in world coordinates at that pose.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, replace
 from typing import cast
 
@@ -30,6 +31,8 @@ from pinflex.core.structure import GROUND, Attachment, Beam, Closure, Joint, Rig
 from pinflex.errors import ConfigError, ModelError
 from pinflex.options import LOCKED, Options
 from pinflex.robot.robot import Robot
+
+log = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
@@ -346,17 +349,28 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
         raise ConfigError(f"{where}: no material")
     mat = fx.materials[spec.material]
     section = spec.section
+    sections: tuple[Section, ...] | None = None
     if section == "auto":
-        section = _auto_section(robot, ln, M, ends, z_ref, x_ref, where)
+        mids = [0.5 * (a + b) for a, b in zip(stations[:-1], stations[1:], strict=True)]
+        auto = _auto_section(robot, ln, M, ends, z_ref, x_ref, where, mids, mat.nu)
+        section, sections = auto[0], (auto if len(auto) > 1 else None)
+        if sections is not None and kind == "continuous":
+            raise ConfigError(
+                f'{where}: beam = "continuous" needs a prismatic link, but the cuts of its '
+                f'mesh vary along it: use beam = "euler" or "timoshenko"'
+            )
     if not isinstance(section, Section):
         raise ConfigError(f"{where}: no section")
     if spec.mass == "urdf":
         m = robot.urdf.links[ln].mass
         if m <= 0.0:
             raise ConfigError(f'{where}: mass = "urdf" but the URDF gives the link no mass')
-        mat = Material(mat.E, mat.G, m / (section.A * L), mat.name)
+        volume = section.A * L if sections is None else float(
+            sum(sc.A * (b - a) for sc, a, b in zip(sections, stations[:-1], stations[1:],
+                                                   strict=True)))
+        mat = Material(mat.E, mat.G, m / volume, mat.name)
     beam = Beam(ln, nodes, section, mat, theory, z_ref, x_ref,
-                "lumped" if opts.lumped else "consistent", kind=kind)
+                "lumped" if opts.lumped else "consistent", kind=kind, sections=sections)
     if opts.reduce is not None and kind == "elements":
         beam = reduce_beam(beam, [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk],
                            opts.reduce)
@@ -386,7 +400,7 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
     Kl, Ml = local_link_matrices(beam)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     Kr, Mr, T = _cb_cached(Kl, Ml, tuple(bn), k)
-    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
+    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
                    axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced")
 
 
@@ -444,19 +458,59 @@ def _superelement(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], brk
 
 
 def _auto_section(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], z_ref: FloatArray,
-                  x_ref: FloatArray, where: str) -> Section:
-    col = robot.urdf.links[ln].collision
-    if col is None:
-        raise ConfigError(f'{where}: section = "auto" but the link has no <collision> primitive')
+                  x_ref: FloatArray, where: str, mids: list[float] | None = None,
+                  nu: float = 0.3) -> tuple[Section, ...]:
+    """The section(s) of a link from its collision primitive, or cut from its mesh.
+
+    A cylinder or box collision gives one section; a mesh collision (or, without one, a
+    mesh visual) is cut by :func:`pinflex.io.mesh_sections.mesh_sections`, one section
+    per element unless the link is prismatic.
+    """
+    li = robot.urdf.links[ln]
+    col = li.collision
+    if col is None or col[0] == "mesh":
+        return _mesh_section(robot, ln, M, ends, z_ref, x_ref, where, mids or [], nu)
     kind, size, H = col
     if kind == "cylinder":
-        return circle(size[0], where=f"{where}.section (auto, collision cylinder)")
+        return (replace(circle(size[0], where=f"{where}.section (auto, collision cylinder)"),
+                        source="collision cylinder"),)
     if kind == "box":
         R = local_axes(ends[0][None], ends[1][None], np.stack([z_ref, x_ref])[None])[0]
         axes_world = M.rotation @ H[:3, :3]
         ext = [float(np.sum(np.abs(R[k] @ axes_world) * np.array(size))) for k in (1, 2)]
-        return rectangle(ext[0], ext[1], where=f"{where}.section (auto, collision box)")
+        return (replace(rectangle(ext[0], ext[1], where=f"{where}.section (auto, collision box)"),
+                        source="collision box"),)
     raise ConfigError(
-        f'{where}: section = "auto" needs a collision cylinder or box; the link has a {kind}: '
-        f"give the section explicitly"
+        f'{where}: section = "auto" needs a collision cylinder, box or mesh; the link has a '
+        f"{kind}: give the section explicitly"
     )
+
+
+def _mesh_section(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], z_ref: FloatArray,
+                  x_ref: FloatArray, where: str, mids: list[float],
+                  nu: float) -> tuple[Section, ...]:
+    from pinflex.io.mesh_sections import mesh_sections
+
+    li = robot.urdf.links[ln]
+    meshes = [g for g in li.collisions if g.kind == "mesh"] or (
+        [] if li.collisions else [g for g in li.visuals if g.kind == "mesh"])
+    if not meshes:
+        raise ConfigError(
+            f'{where}: section = "auto" but the link has no collision (or visual) cylinder, '
+            f"box or mesh"
+        )
+    g = meshes[0]
+    if g.mesh is None:
+        raise ConfigError(
+            f'{where}: section = "auto": mesh {g.filename!r} of {robot.urdf.path.name} is '
+            f"skipped ({g.missing})"
+        )
+    if len(meshes) > 1:
+        log.warning("%s: the link has %d meshes; the section is cut from the first, %s",
+                    where, len(meshes), g.mesh.name)
+    # the beam is built in the link frame (M is the identity there)
+    R, t = M.rotation, M.translation
+    origin = np.eye(4)
+    origin[:3, :3], origin[:3, 3] = R @ g.origin[:3, :3], R @ g.origin[:3, 3] + t
+    cache = cast("dict[object, object]", robot.cache.setdefault("mesh_cuts", {}))
+    return mesh_sections(g.mesh, origin, g.size, ends, z_ref, x_ref, mids, nu, where, cache)

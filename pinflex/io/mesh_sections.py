@@ -1,0 +1,224 @@
+"""Beam sections cut from a link's own mesh (``section = "auto"`` on a mesh link).
+
+The mesh (a closed, watertight triangle mesh: STL, OBJ, ... read by trimesh) is placed in
+the link frame (its ``<origin>`` and ``scale``) and cut by planes perpendicular to the
+beam axis (end 1 -> end 2) at stations along the span. Each cut is a set of polygons in
+the beam's local (y, z) axes (spec: x from end 1 to end 2; z = the link frame's z made
+perpendicular to x, or the link's x when the beam runs along z; y = z cross x), whose
+area A, second moments Iy, Iz about the cut's centroid, St-Venant torsion constant J and
+shear areas come from sectionproperties (a finite-element solution of the warping
+function: a polygon's J is not its polar moment).
+
+Stations: one cut per beam element, at the element's mid-point, but never closer to an
+end than :data:`MARGIN` of the span (bosses, clevises and bearing seats at the joints are
+not the beam). When every cut agrees within :data:`UNIFORM` the link is prismatic and gets
+one section; otherwise each element gets its own.
+
+sectionproperties is the optional extra ``mesh`` (``pip install "pinflex[mesh]"``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pinflex.core.elements.beam import local_axes
+from pinflex.core.sections import Section
+from pinflex.errors import MissingExtraError, ModelError
+from pinflex.io.meshes import load_mesh
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+MARGIN = 0.15  # stations stay this fraction of the span away from each end
+UNIFORM = 0.005  # cuts within this relative spread of A, Iy, Iz, J: one (prismatic) section
+MESH_DIVISIONS = 400  # finite elements per cut: element area = A / MESH_DIVISIONS
+INSTALL = 'pip install "pinflex[mesh]"'
+
+
+def _sectionproperties() -> tuple[Any, Any, Any]:
+    try:
+        from sectionproperties.analysis.section import Section as SpSection
+        from sectionproperties.pre.geometry import Geometry
+        from sectionproperties.pre.pre import Material as SpMaterial
+    except ImportError as exc:
+        raise MissingExtraError(
+            f'section = "auto" on a mesh needs sectionproperties: {INSTALL}'
+        ) from exc
+    return SpSection, Geometry, SpMaterial
+
+
+def stations_for(element_mids: Sequence[float], length: float) -> list[float]:
+    """Where the cuts are: each element's mid-point, kept inside the span's inner part.
+
+    Args:
+        element_mids: arc length of each element's mid-point from end 1 [m].
+        length: span L [m].
+
+    Returns:
+        One station [m] per element, clamped to [MARGIN L, (1 - MARGIN) L].
+    """
+    lo, hi = MARGIN * length, (1.0 - MARGIN) * length
+    return [min(max(float(s), lo), hi) for s in element_mids]
+
+
+def placed_mesh(mesh_file: Path, origin: FloatArray, scale: Sequence[float], where: str) -> Any:
+    """The mesh in the link frame (vertices scaled, then placed by ``origin``), checked closed.
+
+    Raises:
+        InputFileError: not a readable mesh.
+        ModelError: the mesh is not watertight (naming ``where`` and the file).
+    """
+    mesh = load_mesh(mesh_file, where).copy()
+    mesh.apply_scale(np.asarray(scale, dtype=float))
+    mesh.apply_transform(np.asarray(origin, dtype=float))
+    if not mesh.is_watertight:
+        raise ModelError(
+            f"{where}: mesh {mesh_file.name} is not closed (watertight): its cuts are not "
+            f"areas; repair it (e.g. trimesh.repair.fill_holes) or give the section explicitly"
+        )
+    return mesh
+
+
+def cut_polygons(mesh: Any, origin: FloatArray, axes: FloatArray, where: str,
+                 station: float) -> list[Any]:
+    """Shapely polygons of the cut at ``origin`` perpendicular to ``axes[0]``, in (y, z) [m].
+
+    Raises:
+        ModelError: the plane misses the mesh, or the cut is not closed polygons.
+    """
+    path = mesh.section(plane_origin=origin, plane_normal=axes[0])
+    msg = (f"{where}: the mesh cannot be cut cleanly at s = {station:.6g} m along the beam "
+           f"axis")
+    if path is None:
+        raise ModelError(f"{msg} (the plane misses the mesh: is the beam axis inside it?)")
+    T = np.eye(4)
+    T[:3, :3] = np.stack([axes[1], axes[2], axes[0]])
+    T[:3, 3] = -T[:3, :3] @ origin
+    planar, _ = path.to_planar(to_2D=T, check=False)
+    polys = list(planar.polygons_full)
+    if not polys or any(not p.is_valid or p.area <= 0.0 for p in polys):
+        raise ModelError(f"{msg} (the cut is not a set of closed polygons)")
+    return polys
+
+
+def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dict[str, float]:
+    """A, Iy, Iz, Iyz, J, ky, kz and the centroid (cy, cz) of a cut [SI]."""
+    import shapely
+
+    SpSection, Geometry, SpMaterial = _sectionproperties()
+    area = float(sum(p.area for p in polys))
+    c = math.sqrt(area)  # work in units of sqrt(A): well-scaled numbers for the solver
+    # collinear points (where the plane crosses a face's triangles) removed: identical cuts
+    # of a prismatic link are one key
+    scaled = [shapely.affinity.scale(p.simplify(1e-6 * c), 1.0 / c, 1.0 / c, origin=(0, 0))
+              for p in polys]
+    key = ("cut", round(nu, 6), tuple(sorted(
+        shapely.set_precision(p, 1e-6).normalize().wkt for p in scaled)))
+    hit = cache.get(key)
+    if isinstance(hit, dict):
+        out = dict(hit)
+    else:
+        mat = SpMaterial("m", elastic_modulus=1.0, poissons_ratio=nu, yield_strength=1.0,
+                         density=1.0, color="w")
+        geom = None
+        for p in scaled:
+            g = Geometry(p, material=mat)
+            geom = g if geom is None else geom + g
+        assert geom is not None
+        geom = geom.create_mesh(mesh_sizes=1.0 / MESH_DIVISIONS)
+        sec = SpSection(geom)
+        sec.calculate_geometric_properties()
+        sec.calculate_warping_properties()
+        a = float(sec.get_ea())
+        ixx, iyy, ixy = (float(v) for v in sec.get_eic())
+        asy, asz = (float(v) for v in sec.get_eas())
+        cy, cz = (float(v) for v in sec.get_c())
+        out = {"A": a, "Iy": ixx, "Iz": iyy, "Iyz": ixy, "J": float(sec.get_ej()),
+               "ky": asy / a, "kz": asz / a, "cy": cy, "cz": cz}
+        cache[key] = dict(out)
+    for k, p in (("A", 2), ("Iy", 4), ("Iz", 4), ("Iyz", 4), ("J", 4), ("cy", 1), ("cz", 1)):
+        out[k] *= c**p
+    return out
+
+
+def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
+                  ends: Sequence[FloatArray], z_ref: FloatArray, x_ref: FloatArray,
+                  element_mids: Sequence[float], nu: float, where: str,
+                  cache: dict[object, object] | None = None) -> tuple[Section, ...]:
+    """Sections of a mesh link, one per element or one for a prismatic link.
+
+    Args:
+        mesh_file: the resolved mesh file.
+        origin: (4, 4) placement of the mesh in the link frame.
+        scale: (3,) mesh scale factors [-].
+        ends: the beam's two end points in the link frame [m].
+        z_ref: (3,) the link frame's z axis in that frame.
+        x_ref: (3,) the link frame's x axis (local z when the beam runs along z_ref).
+        element_mids: arc length of each element's mid-point from end 1 [m].
+        nu: Poisson's ratio of the material [-] (shear areas).
+        where: prefix of messages (flex.toml key of the link).
+        cache: results by cut geometry (identical cuts are solved once).
+
+    Returns:
+        A 1-tuple (prismatic) or one section per element, each with a ``source`` naming
+        the file and its station.
+
+    Raises:
+        MissingExtraError: sectionproperties is not installed.
+        ModelError: a mesh that is not closed or cannot be cut cleanly, naming the link.
+    """
+    _sectionproperties()
+    cache = {} if cache is None else cache
+    a, b = (np.asarray(e, dtype=float) for e in ends)
+    L = float(np.linalg.norm(b - a))
+    axes = local_axes(a[None], b[None], np.stack([z_ref, x_ref])[None])[0]
+    mesh = placed_mesh(mesh_file, origin, scale, where)
+    st = stations_for(element_mids, L)
+    props = []
+    for s in st:
+        polys = cut_polygons(mesh, a + s * axes[0], axes, where, s)
+        props.append(_properties(polys, nu, cache))
+    keys = ("A", "Iy", "Iz", "J")
+    vals = np.array([[p[k] for k in keys] for p in props])
+    spread = (vals.max(0) - vals.min(0)) / vals.max(0)
+    _warn(props, where, mesh_file)
+    name = mesh_file.name
+    if np.all(spread <= UNIFORM):
+        mid = int(np.argmin([abs(s - 0.5 * L) for s in st]))
+        p = props[mid]
+        where_cut = ", ".join(f"{s / L:.3g}" for s in sorted(set(st)))
+        src = (f"mesh {name}: prismatic, cut at s/L = {where_cut} (spread "
+               f"{100 * float(spread.max()):.2g} %), sectionproperties")
+        return (_section(p, src),)
+    return tuple(_section(p, f"mesh {name}: element {k + 1}, cut at s/L = {s / L:.3g}, "
+                             f"sectionproperties")
+                 for k, (p, s) in enumerate(zip(props, st, strict=True)))
+
+
+def _section(p: dict[str, float], source: str) -> Section:
+    return Section(p["A"], p["Iy"], p["Iz"], p["J"], ky=p["ky"], kz=p["kz"], shape="mesh",
+                   source=source)
+
+
+def _warn(props: list[dict[str, float]], where: str, mesh_file: Path) -> None:
+    """One warning per link: cuts off the beam axis, or principal axes off local y, z."""
+    off = max(math.hypot(p["cy"], p["cz"]) / math.sqrt(p["A"]) for p in props)
+    if off > 0.1:
+        d = max(math.hypot(p["cy"], p["cz"]) for p in props)
+        log.warning("%s: the cuts of %s have their centroid up to %.3g m off the beam axis "
+                    "(%.0f %% of the section's size); the beam runs through the joints", where,
+                    mesh_file.name, d, 100 * off)
+    ang = max(abs(0.5 * math.degrees(math.atan2(-2.0 * p["Iyz"], p["Iy"] - p["Iz"])))
+              for p in props)
+    prod = max(abs(p["Iyz"]) / math.sqrt(p["Iy"] * p["Iz"]) for p in props)
+    if prod > 0.01:
+        log.warning("%s: the cuts of %s have principal axes up to %.2g deg from the beam's "
+                    "local y, z; their product of inertia Iyz is ignored", where, mesh_file.name,
+                    ang)
