@@ -8,6 +8,7 @@ Pinocchio's own multi-line output (unknown type, duplicate names).
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -153,7 +154,8 @@ def test_symlink_out_of_the_package_is_refused(tmp_path):
 
 def test_html_page_never_embeds_a_file_outside_the_package(tmp_path):
     """A planted file outside the package never reaches ``pinflex view --html``."""
-    pytest.importorskip("meshcat")
+    if os.environ.get("CI", "").lower() not in ("1", "true", "yes"):
+        pytest.importorskip("meshcat")  # CI: a missing meshcat fails, never skips
     from pinflex.viz import scene
 
     secret = tmp_path / "outside" / "secret.stl"

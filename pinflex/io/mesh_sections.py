@@ -101,7 +101,8 @@ def cut_polygons(mesh: Any, origin: FloatArray, axes: FloatArray, where: str,
     T = np.eye(4)
     T[:3, :3] = np.stack([axes[1], axes[2], axes[0]])
     T[:3, 3] = -T[:3, :3] @ origin
-    planar, _ = path.to_planar(to_2D=T, check=False)
+    to_2d = getattr(path, "to_2D", None) or path.to_planar  # to_planar: trimesh < 4.5
+    planar, _ = to_2d(to_2D=T, check=False)
     polys = list(planar.polygons_full)
     if not polys or any(not p.is_valid or p.area <= 0.0 for p in polys):
         raise ModelError(f"{msg} (the cut is not a set of closed polygons)")

@@ -1,0 +1,200 @@
+"""Sections cut from mesh links (issue 12 item 2): ``section = "auto"`` on STL geometry.
+
+The bundled five-bar (a spatial model: its out-of-plane modes twist the links, so torsion
+J counts) with its four flexible links' collision cylinders replaced by STL meshes written
+here with trimesh: a tube, a solid rod and a rectangular bar. The reference is the same
+robot with the analytic sections of pinflex.core.sections (closed forms: pi r^4 / 4,
+b h^3 / 12, the tube's and circle's exact J = 2 I; the rectangle's J from Roark's series,
+which the finite-element J of sectionproperties matches to 0.04 % for 20 x 12 mm).
+The meshes are 128-sided polygons (area -0.04 %, I -0.08 %): frequencies agree to 0.5 %.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from conftest import ROBOTS
+
+import pinflex
+from pinflex.errors import MissingExtraError, ModelError
+from pinflex.io import mesh_sections as ms
+
+if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+    import sectionproperties  # noqa: F401  (CI: a missing reference tool fails, never skips)
+else:
+    pytest.importorskip("sectionproperties")
+
+SRC = ROBOTS / "fivebar"
+FLEXIBLE = {"proximal_1": 0.25, "proximal_2": 0.25, "distal_1": 0.35, "distal_2": 0.35}
+# per link kind: (outer or width, inner or height) [m]
+DIMS = {
+    "tube": {"proximal": (0.015, 0.012), "distal": (0.012, 0.010)},
+    "rod": {"proximal": (0.015, 0.0), "distal": (0.012, 0.0)},
+    "bar": {"proximal": (0.020, 0.012), "distal": (0.016, 0.010)},
+}
+FLEX_HEAD = """[materials.aluminium]
+E = 70e9
+nu = 0.33
+rho = 2700
+
+[defaults]
+material = "aluminium"
+beam = "{beam}"
+elements = 4
+
+[links.tool]
+rigid = true
+
+[actuators]
+mot1 = "locked"
+mot2 = "locked"
+"""
+
+
+def _mesh(kind: str, dims: tuple[float, float], length: float) -> trimesh.Trimesh:
+    """A mesh along z, centred (the URDF collision origin turns z into the link's x)."""
+    a, b = dims
+    if kind == "tube":
+        return trimesh.creation.annulus(r_min=b, r_max=a, height=length, sections=128)
+    if kind == "rod":
+        return trimesh.creation.cylinder(radius=a, height=length, sections=128)
+    # rpy (0, pi/2, 0) maps mesh x to link -z: extents (height, width, L)
+    return trimesh.creation.box(extents=(b, a, length))
+
+
+def _analytic(kind: str, dims: tuple[float, float]) -> str:
+    a, b = dims
+    if kind == "tube":
+        return f'{{ shape = "tube", outer_radius = {a}, inner_radius = {b} }}'
+    if kind == "rod":
+        return f'{{ shape = "circle", radius = {a} }}'
+    return f'{{ shape = "rectangle", width = {a}, height = {b} }}'
+
+
+def _packages(tmp_path: Path, kind: str, beam: str = "euler", mm: bool = False):
+    """(mesh package, analytic package) of the five-bar with ``kind`` links."""
+    mesh_dir = tmp_path / f"{kind}_mesh"
+    ana_dir = tmp_path / f"{kind}_analytic"
+    for d in (mesh_dir, ana_dir):
+        shutil.copytree(SRC, d)
+    text = (SRC / "robot.urdf").read_text()
+    flex_m = FLEX_HEAD.format(beam=beam)
+    flex_a = FLEX_HEAD.format(beam=beam)
+    (mesh_dir / "meshes").mkdir()
+    for ln, L in FLEXIBLE.items():
+        dims = DIMS[kind][ln.split("_")[0]]
+        m = _mesh(kind, dims, L)
+        scale = ""
+        if mm:
+            m.apply_scale(1000.0)
+            scale = ' scale="0.001 0.001 0.001"'
+        m.export(mesh_dir / "meshes" / f"{ln}.stl")
+        pat = (rf'(<link name="{ln}">.*?<collision>\s*<origin[^>]*/>\s*<geometry>)'
+               r"<cylinder[^>]*/>")
+        text = re.sub(pat, rf'\1<mesh filename="package://fivebar/meshes/{ln}.stl"{scale}/>',
+                      text, count=1, flags=re.S)
+        flex_m += f'\n[links.{ln}]\nsection = "auto"\n'
+        flex_a += f"\n[links.{ln}]\nsection = {_analytic(kind, dims)}\n"
+    assert text.count("meshes/") == 4
+    (mesh_dir / "robot.urdf").write_text(text)
+    (mesh_dir / "flex.toml").write_text(flex_m)
+    (ana_dir / "flex.toml").write_text(flex_a)
+    return mesh_dir, ana_dir
+
+
+@pytest.mark.parametrize(("kind", "beam", "mm"), [
+    ("tube", "euler", True), ("rod", "euler", False), ("bar", "euler", False),
+    ("bar", "timoshenko", False),
+])
+def test_mesh_sections_give_the_analytic_frequencies(tmp_path, kind, beam, mm):
+    mesh_dir, ana_dir = _packages(tmp_path, kind, beam, mm)
+    robot = pinflex.load(mesh_dir)
+    f_mesh = pinflex.modes(robot, n=8).frequencies_hz
+    f_ana = pinflex.modes(pinflex.load(ana_dir), n=8).frequencies_hz
+    np.testing.assert_allclose(f_mesh, f_ana, rtol=5e-3)
+    # the cut values themselves (closed forms above; J: 2 I for round, Roark for the bar)
+    res = pinflex.modes(robot, n=1)
+    for b in res.assembly.structure.beams:
+        a, c = DIMS[kind][b.name.split("_")[0]]
+        s = b.section
+        assert s.shape == "mesh" and "meshes" not in s.source and f"{b.name}.stl" in s.source
+        assert b.sections is None  # prismatic: one section
+        if kind == "bar":
+            ref = pinflex.core.sections.rectangle(a, c)
+        elif kind == "tube":
+            ref = pinflex.core.sections.tube(a, c)
+        else:
+            ref = pinflex.core.sections.circle(a)
+        for k in ("A", "Iy", "Iz", "J"):
+            assert getattr(s, k) == pytest.approx(getattr(ref, k), rel=2e-3), (b.name, k)
+
+
+def test_rectangle_width_lies_along_local_y(tmp_path):
+    """A 20 (local y) x 12 (local z) mm bar: Iy = w h^3 / 12 is the small one; the
+    polar moment is not J (J / (Iy + Iz) = 0.66 for this bar)."""
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    b = next(x for x in pinflex.modes(pinflex.load(mesh_dir), n=1).assembly.structure.beams
+             if x.name == "proximal_1")
+    assert b.section.Iy == pytest.approx(0.020 * 0.012**3 / 12, rel=1e-3)
+    assert b.section.Iz == pytest.approx(0.012 * 0.020**3 / 12, rel=1e-3)
+    assert b.section.J / (b.section.Iy + b.section.Iz) == pytest.approx(0.66, abs=0.005)
+
+
+def test_tapered_mesh_gives_one_section_per_element(tmp_path):
+    """A conical rod r = 15 -> 7 mm along proximal_1: four elements, four sections, each
+    the circle of the radius at its (clamped) station, pi r(s)^2, within the polygon's
+    0.1 %."""
+    mesh_dir, _ = _packages(tmp_path, "rod")
+    L, r0, r1 = 0.25, 0.015, 0.007
+    cone = trimesh.creation.cone(radius=1.0, height=1.0, sections=128)
+    # frustum: cut the unit cone between heights 0 and 1 - r1 / r0, then scale
+    frustum = cone.slice_plane([0, 0, 1 - r1 / r0], [0, 0, -1], cap=True)
+    frustum.apply_scale([r0, r0, L / (1 - r1 / r0)])
+    frustum.apply_translation([0, 0, -L / 2])
+    assert frustum.is_watertight
+    frustum.export(mesh_dir / "meshes" / "proximal_1.stl")
+    robot = pinflex.load(mesh_dir)
+    res = pinflex.modes(robot, n=4)
+    b = next(x for x in res.assembly.structure.beams if x.name == "proximal_1")
+    assert b.sections is not None and len(b.sections) == 4
+    s_el = ms.stations_for([(k + 0.5) * L / 4 for k in range(4)], L)
+    # link x runs along mesh +z (rpy 0 pi/2 0 turns z into x... and the frustum's wide end
+    # is at mesh z = -L/2 -> link x = 0)
+    for sec, s in zip(b.sections, s_el, strict=True):
+        r = r0 + (r1 - r0) * s / L
+        assert sec.A == pytest.approx(math.pi * r * r, rel=2e-3)
+        assert f"s/L = {s / L:.3g}" in sec.source
+    assert all(a.A > c.A for a, c in zip(b.sections[:-1], b.sections[1:], strict=True))
+    assert np.all(np.isfinite(res.frequencies_hz))
+
+
+def test_open_mesh_is_an_error_naming_the_link(tmp_path):
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    box = trimesh.creation.box(extents=(0.012, 0.02, 0.25))
+    box.update_faces(np.arange(len(box.faces) - 1))  # one triangle missing
+    box.export(mesh_dir / "meshes" / "distal_2.stl")
+    with pytest.raises(ModelError, match=r"links\.distal_2.*distal_2\.stl.*watertight"):
+        pinflex.modes(pinflex.load(mesh_dir), n=2)
+
+
+def test_mesh_that_misses_the_beam_axis_is_named(tmp_path):
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    box = trimesh.creation.box(extents=(0.012, 0.02, 0.05))  # only the middle 50 mm
+    box.export(mesh_dir / "meshes" / "distal_1.stl")
+    with pytest.raises(ModelError, match=r"links\.distal_1.*cannot be cut cleanly"):
+        pinflex.modes(pinflex.load(mesh_dir), n=2)
+
+
+def test_without_sectionproperties_the_error_says_how_to_install(tmp_path, monkeypatch):
+    mesh_dir, _ = _packages(tmp_path, "rod")
+    monkeypatch.setitem(sys.modules, "sectionproperties.analysis.section", None)
+    with pytest.raises(MissingExtraError, match=r'pip install "pinflex\[mesh\]"'):
+        pinflex.modes(pinflex.load(mesh_dir), n=2)
