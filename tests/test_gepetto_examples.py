@@ -1,0 +1,70 @@
+"""examples/gepetto_models.py: the Gepetto 5-bar and Delta with sections from their meshes.
+
+The models are read as they are from shared/third_party (with CI=true a missing copy
+fails, never skips). Validation: the Delta's bars are 10 x 2.5 mm rectangles in their STL
+(measured from the mesh bounds: x 5.0-7.5 mm, y 5-15 mm); the mesh-cut sections must give
+the frequencies of the hand-written rectangle in the right orientation (width 10 mm along
+local y) within 0.1 %, and not those of the swapped one. Frequencies otherwise are
+regression checks (pinflex's own output, 2026-12-15), not validation.
+"""
+
+from __future__ import annotations
+
+import os
+import runpy
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import REPO, THIRD_PARTY
+
+CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+if not THIRD_PARTY.is_dir():
+    if CI:
+        raise FileNotFoundError(f"the Gepetto models are missing: {THIRD_PARTY} (CI=true)")
+    pytest.skip(f"shared third-party models absent ({THIRD_PARTY})", allow_module_level=True)
+if CI:
+    import sectionproperties  # noqa: F401  (CI: the reference tool must be there)
+else:
+    pytest.importorskip("sectionproperties")
+
+EX = runpy.run_path(str(REPO / "examples" / "gepetto_models.py"), run_name="gepetto_models")
+
+
+def test_delta_mesh_sections_match_the_right_rectangle():
+    auto = EX["analyse"]("gepetto_delta", THIRD_PARTY).frequencies_hz
+    right = EX["delta_rectangles"](0.010, 0.0025, THIRD_PARTY).frequencies_hz
+    swapped = EX["delta_rectangles"](0.0025, 0.010, THIRD_PARTY).frequencies_hz
+    np.testing.assert_allclose(auto, right, rtol=1e-3)
+    assert swapped[0] < 0.35 * auto[0]
+    # regression check (measured): 1154.4 Hz with sections cut from the STL, 332.6 swapped
+    assert auto[0] == pytest.approx(1154.4, rel=2e-3)
+    assert swapped[0] == pytest.approx(332.6, rel=2e-3)
+
+
+def test_gepetto_5bar_from_its_meshes():
+    res = EX["analyse"]("gepetto_5bar", THIRD_PARTY)
+    beams = {b.name: b for b in res.assembly.structure.beams}
+    # the bars are 120 x 50 mm in rod.stl (mesh bounds): A = 6e-3 m^2, Iy = 0.12 * 0.05^3 / 12
+    assert beams["rod_2"].section.A == pytest.approx(0.006, rel=1e-3)
+    assert beams["rod_2"].section.Iy == pytest.approx(0.12 * 0.05**3 / 12, rel=1e-3)
+    assert beams["rod_2"].sections is None
+    # end_rod.stl doubles its cross-section near the effector: a stepped link, 4 sections
+    secs = beams["end_rod"].sections
+    assert secs is not None and len(secs) == 4 and secs[3].A == pytest.approx(2 * secs[0].A)
+    assert len(res.mechanisms) == 1  # the two coaxial revolutes on the marker spheres
+    # regression check (measured): the 654-t marker spheres make these modes low
+    np.testing.assert_allclose(res.frequencies_hz[:5], [0.2050, 1.1264, 3.2736, 8.0477, 15.146],
+                               rtol=2e-3)
+
+
+def test_the_script_runs(capsys):
+    assert EX["main"]([str(THIRD_PARTY)]) == 0
+    out = capsys.readouterr().out
+    assert "Delta mode 1" in out and "gepetto_5bar" in out
+
+
+def test_examples_point_at_files_as_they_are():
+    """The example flex.toml files are the only files added: nothing is copied."""
+    for ex in ("gepetto_5bar", "gepetto_delta"):
+        assert sorted(p.name for p in (Path(REPO) / "examples" / ex).iterdir()) == ["flex.toml"]
