@@ -210,3 +210,17 @@ def test_resolve_inside_roots_only(tmp_path):
     assert resolve_mesh("m/a.stl", urdf, roots).path is not None
     assert resolve_mesh("http://host/a.stl", urdf, roots).path is None
     assert resolve_mesh("package://pkg/m/../m/a.stl", urdf, roots).path is None
+
+
+@pytest.mark.parametrize(("old", "new"), [
+    ('<joint name="mot1" type="revolute">', '<joint name="mot1" type="hinge">'),
+    ('<link name="distal_1">', '<link name="proximal_1">'),
+    ('<axis xyz="0 0 1.0"/>', '<axis xyz="0 0 nan"/>'),
+])
+def test_cli_bad_urdf_exit_2_one_line(tmp_path, capfd, old, new):
+    from pinflex.cli.main import main
+
+    d = _package(tmp_path, old, new)
+    assert main(["modes", str(d), "-n", "2"]) == 2
+    out, err = capfd.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and "robot.urdf" in err

@@ -39,6 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--lumped", action="store_true", help="lumped beam mass")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     m.add_argument("--flex", help="flex.toml path")
+    m.add_argument("--package-dir", action="append", metavar="DIR",
+                   help="another package directory meshes may come from; repeatable")
     m.add_argument("--stiffness", action="append", default=[], metavar="JOINT=K",
                    help="joint or actuator stiffness [N/m or N m/rad]; repeatable")
     m.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -54,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--elements", type=int, default=None)
     st.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     st.add_argument("--flex", help="flex.toml path")
+    st.add_argument("--package-dir", action="append", metavar="DIR",
+                    help="another package directory meshes may come from; repeatable")
     st.add_argument("--stiffness", action="append", default=[], metavar="JOINT=K")
     st.add_argument("--json", action="store_true")
     se = sub.add_parser("superelement", help="reduce a flexible link to a super-element file")
@@ -65,6 +69,8 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--out", required=True, help=".npz, .mtx (pair) or .pch (DMIG)")
     se.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     se.add_argument("--flex", help="flex.toml path")
+    se.add_argument("--package-dir", action="append", metavar="DIR",
+                    help="another package directory meshes may come from; repeatable")
     sub.add_parser("robots", help="list the bundled robots")
     add_view_parser(sub)  # pinflex view (meshcat needed only when it runs)
     add_map_parser(sub)  # pinflex map
@@ -124,7 +130,8 @@ def _table(res: ModalResult) -> str:
 def _modes(args: argparse.Namespace) -> int:
     import pinflex
 
-    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex)
+    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
+                         package_dir=args.package_dir)
     pose = _pose(args)
     stiff: dict[str, float] = {}
     for s in args.stiffness:
@@ -147,7 +154,8 @@ def _stiffness(args: argparse.Namespace) -> int:
 
     import pinflex
 
-    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex)
+    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
+                         package_dir=args.package_dir)
     stiff: dict[str, float] = {}
     for s in args.stiffness:
         stiff.update(_pairs(s, "--stiffness"))
@@ -204,7 +212,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             import pinflex
             from pinflex.robot.superelement import write_link_superelement
 
-            robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex)
+            robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
+                                 package_dir=args.package_dir)
             spec = write_link_superelement(robot, args.link, args.out, args.method,
                                            args.modes, args.elements)
             print(f"wrote {args.out}; in flex.toml: [links.{args.link}] beam = "

@@ -55,6 +55,8 @@ def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "(faster maps)")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     m.add_argument("--flex", help="flex.toml path")
+    m.add_argument("--package-dir", action="append", metavar="DIR",
+                   help="another package directory meshes may come from; repeatable")
     m.add_argument("--stiffness-frame", help="also map the Cartesian stiffness at this frame")
     m.add_argument("--stiffness-entry", default="min",
                    help="min (softest translation, N/m; default), min_rot, or x|y|z|rx|ry|rz "
@@ -139,7 +141,8 @@ def run_map(args: argparse.Namespace) -> int:
         for opt, path in (("--out", args.out), ("--plot", args.plot)):
             if path is not None and Path(path).is_dir():  # before the map, not after it
                 raise ConfigError(f"{opt} {path}: is a directory: give a file name")
-        robot = load(args.robot, closures=args.closures, flex=args.flex)
+        robot = load(args.robot, closures=args.closures, flex=args.flex,
+                     package_dir=args.package_dir)
         options = {k: v for k, v in (("beam", args.beam), ("elements", args.elements),
                                      ("reduce", args.reduce)) if v is not None}
         progress = bool(args.progress) or sys.stderr.isatty()

@@ -70,6 +70,8 @@ def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="web port of the live viewer on 127.0.0.1 (default: first free from 7000)")
     v.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     v.add_argument("--flex", help="flex.toml path")
+    v.add_argument("--package-dir", action="append", metavar="DIR",
+                   help="another package directory meshes may come from; repeatable")
     v.add_argument("--frames", type=int, default=24, help=argparse.SUPPRESS)
     v.set_defaults(func=run_view)
     return v
@@ -152,7 +154,8 @@ def run_view(args: argparse.Namespace) -> int:
     listed = _mode_list(args)
     if args.html is None and args.png is None:
         meshcat_module()  # fail before the analysis if the extra is missing
-    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex)
+    robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
+                         package_dir=args.package_dir)
     if args.mode is not None:
         listed_html = listed_png = [args.mode]
     else:
