@@ -224,3 +224,55 @@ def test_cli_bad_urdf_exit_2_one_line(tmp_path, capfd, old, new):
     assert main(["modes", str(d), "-n", "2"]) == 2
     out, err = capfd.readouterr()
     assert out == "" and len(err.strip().splitlines()) == 1 and "robot.urdf" in err
+
+
+def test_a_visual_that_is_not_a_mesh_is_drawn_as_a_line(tmp_path):
+    from pinflex.viz.frames import read_visuals
+
+    d, _ = _mesh_package(tmp_path, "package://fivebar/robot.yaml")
+    vis, warnings = read_visuals(d / "robot.urdf", d)
+    assert vis["tool"][0].kind == "line"
+    assert any("robot.yaml is not a mesh file" in w for w in warnings)
+
+
+# ---------------------------------------------------------------- mutations never crash
+
+NUMBER = re.compile(r'(?<==")-?[0-9][0-9.e+-]*(?=[ "])')
+BAD = ["0", "-1", "nan", "inf", "-inf", "1e308", "x", "", "1 2"]
+
+
+def test_mutated_urdf_gives_a_pinflex_error_or_a_robot(tmp_path):
+    """Property test (hypothesis): any number of the five-bar's URDF replaced by
+    0/-1/nan/inf/1e308/'x'/''/'1 2', or any line deleted or duplicated, gives a
+    PinflexError or a loaded robot, never another exception (issue 9's mutation study)."""
+    hyp = pytest.importorskip("hypothesis")
+    st = hyp.strategies
+    text = (SRC / "robot.urdf").read_text()
+    spans = [m.span() for m in NUMBER.finditer(text)]
+    lines = text.splitlines(keepends=True)
+    d = tmp_path / "fivebar"
+    shutil.copytree(SRC, d)
+    seen = {"ok": 0, "error": 0}
+
+    @hyp.settings(max_examples=60, deadline=None, derandomize=True,
+                  suppress_health_check=list(hyp.HealthCheck))
+    @hyp.given(st.integers(0, len(spans) - 1), st.sampled_from(BAD),
+               st.integers(0, len(lines) - 1), st.sampled_from(["number", "delete", "dup"]))
+    def run(k, bad, line, how):
+        if how == "number":
+            a, b = spans[k]
+            mutated = text[:a] + bad + text[b:]
+        elif how == "delete":
+            mutated = "".join(lines[:line] + lines[line + 1:])
+        else:
+            mutated = "".join(lines[:line + 1] + lines[line:])
+        (d / "robot.urdf").write_text(mutated)
+        try:
+            pinflex.load(d)
+            seen["ok"] += 1
+        except PinflexError as exc:
+            assert "\n" not in str(exc)
+            seen["error"] += 1
+
+    run()
+    assert seen["error"] > 0

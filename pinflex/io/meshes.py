@@ -81,7 +81,8 @@ def resolve_mesh(filename: str, urdf_path: Path, roots: Sequence[Path]) -> Resol
 
     ``package://NAME/rest`` is looked up as ``ROOT/rest`` for the robot's own package
     (the first root, whatever its directory is called), and as ``ROOT/rest`` when ROOT is
-    named NAME or ``ROOT/NAME/rest`` for every root. A relative name is relative to the
+    named NAME (or NAME is empty: ``package:///rest``) or ``ROOT/NAME/rest`` for every
+    root. A relative name is relative to the
     URDF's directory. A name with a ``..`` component after ``package://``, and any
     candidate whose real path (symbolic links followed) leaves the roots, is refused.
 
@@ -102,7 +103,7 @@ def resolve_mesh(filename: str, urdf_path: Path, roots: Sequence[Path]) -> Resol
             return Resolved(None, "'..' leads out of the package")
         handlers = []
         for k, root in enumerate(roots):
-            if k == 0 or root.name == pkg:
+            if k == 0 or root.name == pkg or not pkg:
                 handlers.append(partial(filename_handler_relative, dir=str(root)))
             if pkg:
                 handlers.append(partial(filename_handler_relative, dir=str(root / pkg)))
@@ -146,6 +147,10 @@ def load_mesh(path: Path, where: str) -> Any:
         )
     try:
         mesh = trimesh.load(str(path), force="mesh")
+    except ImportError as exc:  # a format whose reader is an optional package (.dae: pycollada)
+        raise InputFileError(
+            f"{where}: {path.name}: trimesh needs a package to read {path.suffix} files ({exc})"
+        ) from exc
     except _READ_ERRORS as exc:
         raise InputFileError(f"{where}: {path.name} cannot be read as a mesh ({exc})") from exc
     faces = getattr(mesh, "faces", None)

@@ -29,6 +29,7 @@ from pinflex.io.meshes import package_roots, resolve_mesh
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
+ZERO_INERTIA = 1e-15  # [kg m^2] all principal moments below this: a point mass
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 # yourdfpy's element parsers raise these on a malformed value or a missing attribute
 _PARSE_ERRORS = (ValueError, TypeError, KeyError, IndexError, AttributeError)
@@ -156,8 +157,9 @@ def _origin(H: Any, where: str) -> FloatArray:
 def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
     """A mass >= 0 and an inertia that a rigid body can have.
 
-    Zero inertia (a point mass) is accepted; otherwise the principal moments must be
-    positive and obey the triangle inequality (each at most the sum of the other two).
+    Zero inertia (a point mass: every principal moment below :data:`ZERO_INERTIA`) is
+    accepted; otherwise the principal moments must be positive and obey the triangle
+    inequality (each at most the sum of the other two), to 1e-9 of the largest.
 
     Raises:
         ModelError: naming ``where`` and the values.
@@ -166,9 +168,9 @@ def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
         raise ModelError(f"{where}: negative mass {mass} [kg]")
     if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(inertia).max())):
         raise ModelError(f"{where}: inertia is not symmetric")
-    if not np.any(inertia):
-        return
     ev = np.linalg.eigvalsh(inertia)
+    if float(np.abs(ev).max()) <= ZERO_INERTIA:
+        return  # a point mass (exported zeros, or round-off like 1e-35)
     tol = 1e-9 * float(np.abs(ev).max())
     if ev[0] <= tol:
         raise ModelError(

@@ -249,9 +249,9 @@ def read_visuals(
     """Every link's ``<visual>`` elements (primitives and meshes), from the URDF reader.
 
     The URDF is read by :func:`pinflex.io.urdf.read_urdf` (yourdfpy). A mesh that cannot
-    be found, or whose name leads outside the robot's package and the package paths
-    given, is reported in the returned warnings and replaced by a "line" visual from the
-    link's origin to its child joints; nothing outside is read.
+    be found, that trimesh cannot read, or whose name leads outside the robot's package
+    and the package paths given, is reported in the returned warnings and replaced by a
+    "line" visual from the link's origin to its child joints; nothing outside is read.
 
     Args:
         urdf_path: the URDF file.
@@ -262,6 +262,8 @@ def read_visuals(
         ({link: visuals}, warnings).
 
     """
+    from pinflex.errors import InputFileError
+    from pinflex.io.meshes import load_mesh
     from pinflex.io.urdf import read_urdf
 
     info = read_urdf(urdf_path, package_dir, package_path)
@@ -278,15 +280,22 @@ def read_visuals(
             rgba = g.rgba or GREY
             if g.kind != "mesh":
                 vis.append(Visual(name, ln, g.kind, g.size, g.origin, rgba))
-            elif g.mesh is None:
+            else:
+                missing = g.missing
+                if g.mesh is not None:
+                    try:
+                        load_mesh(g.mesh, f"{urdf_path.name}: link {ln!r}")
+                    except InputFileError as exc:
+                        missing = str(exc)
+                if not missing:
+                    vis.append(Visual(name, ln, "mesh", g.size, g.origin, rgba, g.mesh))
+                    continue
                 msg = (f"{urdf_path.name}: link {ln!r}: mesh {g.filename!r} skipped "
-                       f"({g.missing}); drawn as a line")
+                       f"({missing}); drawn as a line")
                 warnings.append(msg)
                 log.warning(msg)
                 pts = np.array([np.zeros(3), g.origin[:3, 3], *kids.get(ln, [])])
                 vis.append(Visual(name, ln, "line", (), np.eye(4), rgba, None, pts))
-            else:
-                vis.append(Visual(name, ln, "mesh", g.size, g.origin, rgba, g.mesh))
         if vis:
             out[ln] = vis
     return out, warnings
