@@ -276,3 +276,18 @@ def test_mutated_urdf_gives_a_pinflex_error_or_a_robot(tmp_path):
 
     run()
     assert seen["error"] > 0
+
+
+def test_pose_outside_joint_limits_is_warned(caplog):
+    """fivebar's motors are limited to [-pi, pi] in its URDF: mot1 = 4 rad is analysed,
+    with a warning naming the joint, its value and the limits; the home pose is silent."""
+    import logging
+
+    robot = pinflex.load(SRC)
+    with caplog.at_level(logging.WARNING, logger="pinflex"):
+        pinflex.solve_pose(robot)
+    assert not [r for r in caplog.records if "limits" in r.getMessage()]
+    with caplog.at_level(logging.WARNING, logger="pinflex"):
+        pinflex.solve_pose(robot, {"mot1": 4.0})
+    msgs = [r.getMessage() for r in caplog.records if "limits" in r.getMessage()]
+    assert len(msgs) == 1 and "'mot1' at 4 rad" in msgs[0] and "3.14159" in msgs[0]

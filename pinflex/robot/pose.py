@@ -253,6 +253,9 @@ def solve_pose(
             j = model.joints[robot.joint_id(jn)]
             vals[jn] = (float(np.arctan2(q[j.idx_q + 1], q[j.idx_q])) if j.nq == 2
                         else float(q[j.idx_q]))
+    from pinflex.robot.limits import warn_outside_limits
+
+    warn_outside_limits(robot, q, name)
     return Pose(name, q, {k: float(v) for k, v in vals.items()}, gap)
 
 
