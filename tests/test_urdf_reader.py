@@ -62,6 +62,13 @@ CASES = [
      '<origin xyz="-0.1 0" rpy="0 0 2.0943951023931953"/>', ["mot1", "origin"]),
     ('<origin xyz="-0.1 0 0" rpy="0 0 2.0943951023931953"/>',
      '<origin xyz="-0.1 0 0" rpy="0 nan 2.0943951023931953"/>', ["mot1", "origin", "nan"]),
+    # refused by Pinocchio with "The XML stream does not contain a valid URDF model."
+    ('<limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" '
+     'velocity="10"/>', "", ["mot1", "limit", "effort"]),
+    ('<robot name="fivebar">', "<robot>", ["<robot>", "name"]),
+    ('<child link="proximal_1"/>', '<child link="ground"/>', ["ground", "mot1", "cycle"]),
+    ('<parent link="ground"/>', "<parent/>", ["mot1", "parent"]),
+    ('<axis xyz="0 0 1.0"/>', '<axis xyz="0 0"/>', ["mot1", "axis", "3 numbers"]),
 ]
 
 
@@ -80,16 +87,17 @@ def test_bad_urdf_value_is_one_line_naming_the_culprit(tmp_path, capfd, old, new
 
 
 def test_pinocchio_refusal_is_captured(tmp_path, capfd):
-    """A file that passes pinflex's checks but Pinocchio still refuses (a <joint> whose
-    limit urdfdom needs): the parser's own line goes into the one-line error, not fd 2."""
-    d = _package(tmp_path, '<limit lower="-3.141592653589793" upper="3.141592653589793" '
-                           'effort="100" velocity="10"/>', "")
-    try:
-        pinflex.load(d)
-    except InputFileError as exc:
-        assert "Pinocchio" in str(exc) and "\n" not in str(exc)
+    """What Pinocchio's C++ parser prints when it refuses a file goes into the one-line
+    error, never to file descriptor 2 (called directly on a URDF pinflex would refuse
+    first: no robot name)."""
+    from pinflex.robot.quiet import build_model
+
+    d = _package(tmp_path, '<robot name="fivebar">', "<robot>")
+    with pytest.raises(InputFileError, match="Pinocchio cannot read it") as ei:
+        build_model(d / "robot.urdf")
+    assert "\n" not in str(ei.value)
     out, err = capfd.readouterr()
-    assert err == ""
+    assert err == "" and out == ""
 
 
 def test_the_facts_read(tmp_path):

@@ -279,6 +279,8 @@ def read_urdf(path: Path, package_dir: Path | None = None,
         raise InputFileError(f"{path}: not valid XML ({exc})") from exc
     if root.tag != "robot":
         raise InputFileError(f"{path}: the root element is <{root.tag}>, not <robot>")
+    if not root.get("name"):
+        raise InputFileError(f"{path}: <robot> has no name attribute (URDF requires one)")
     etree.strip_tags(root, etree.Comment)
     roots = package_roots(package_dir or path.parent, package_path)
     f = path.name
@@ -307,8 +309,17 @@ def read_urdf(path: Path, package_dir: Path | None = None,
         where = f"{f}: joint {name!r}"
         if name in joints:
             raise ModelError(f"{f}: joint name {name!r} is used twice")
-        if el.find("parent") is None or el.find("child") is None:
-            raise InputFileError(f"{where} lacks <parent> or <child>")
+        for tag in ("parent", "child"):
+            sub = el.find(tag)
+            if sub is None or not sub.get("link"):
+                raise InputFileError(f"{where}: no <{tag} link=\"...\"/>")
+        if el.get("type") in ("revolute", "prismatic"):
+            lim = el.find("limit")
+            if lim is None or lim.get("effort") is None or lim.get("velocity") is None:
+                raise InputFileError(
+                    f"{where}: a {el.get('type')} joint needs <limit effort=.. velocity=.. "
+                    f"lower=.. upper=..> (URDF requires effort and velocity)"
+                )
         j = _parse(URDF._parse_joint, el, where)
         ji = _joint(j, where)
         for lk in (ji.parent, ji.child):
@@ -324,6 +335,21 @@ def read_urdf(path: Path, package_dir: Path | None = None,
     tops = [n for n in links if n not in parents]
     if len(tops) != 1:
         raise ModelError(f"{f}: expected one root link, found {len(tops)}: {tops[:5]}")
+    children: dict[str, list[str]] = {}
+    for ji in joints.values():
+        children.setdefault(ji.parent, []).append(ji.child)
+    reached, stack = {tops[0]}, [tops[0]]
+    while stack:
+        for c in children.get(stack.pop(), []):
+            if c not in reached:
+                reached.add(c)
+                stack.append(c)
+    if len(reached) != len(links):
+        cut = next(n for n in links if n not in reached)
+        raise ModelError(
+            f"{f}: link {cut!r} is not connected to the root {tops[0]!r} (joint "
+            f"{parents[cut]!r} closes a cycle); a URDF is a tree: close loops in robot.yaml"
+        )
     return UrdfInfo(path, root.get("name") or path.stem, links, joints, tops[0], roots)
 
 
