@@ -340,10 +340,10 @@ def read_urdf(path: Path, package_dir: Path | None = None,
         children.setdefault(ji.parent, []).append(ji.child)
     reached, stack = {tops[0]}, [tops[0]]
     while stack:
-        for c in children.get(stack.pop(), []):
-            if c not in reached:
-                reached.add(c)
-                stack.append(c)
+        for kid in children.get(stack.pop(), []):
+            if kid not in reached:
+                reached.add(kid)
+                stack.append(kid)
     if len(reached) != len(links):
         cut = next(n for n in links if n not in reached)
         raise ModelError(
