@@ -164,17 +164,22 @@ def test_html_page_never_embeds_a_file_outside_the_package(tmp_path):
     """A planted file outside the package never reaches ``pinflex view --html``."""
     if os.environ.get("CI", "").lower() not in ("1", "true", "yes"):
         pytest.importorskip("meshcat")  # CI: a missing meshcat fails, never skips
-    from pinflex.viz import scene
+    from pinflex.viz import page as pages
 
     secret = tmp_path / "outside" / "secret.stl"
     d, secret = _mesh_package(tmp_path, f"file://{secret}")
     secret.write_text("solid PLANTED_SECRET_MARKER\nendsolid\n")
     robot = pinflex.load(d)
     res = pinflex.modes(robot, n=1)
-    page = scene.write_html(res, 1, tmp_path / "m.html", robot=robot).read_bytes()
-    assert b"PLANTED_SECRET_MARKER" not in page
     import base64
-    assert base64.b64encode(b"PLANTED_SECRET_MARKER")[:16] not in page
+
+    one = pages.write_html(res, 1, tmp_path / "m.html", robot=robot).read_bytes()
+    every = pages.write_modes_html(res, tmp_path / "all.html", robot=robot).read_bytes()
+    for page in (one, every):
+        assert b"PLANTED_SECRET_MARKER" not in page
+        for shift in range(3):  # the marker's bytes at any offset of a base64 stream
+            enc = base64.b64encode(b"x" * shift + b"PLANTED_SECRET_MARKER")[4:20]
+            assert enc not in page
 
 
 def test_package_dir_and_ros_package_path(tmp_path, monkeypatch):
