@@ -49,9 +49,7 @@ CASES = [
      'radius="0.015" length="0.25"/></geometry>\n    </collision>',
      '<origin xyz="0.125 0 0" rpy="0 inf 0"/>\n      <geometry><cylinder radius="0.015" '
      'length="0.25"/></geometry>\n    </collision>', ["proximal_1", "collision", "inf"]),
-    ('ixx="3.169093370281154e-05"', 'ixx="-3e-05"', ["proximal_1", "positive definite"]),
-    ('iyy="0.0009104630623463116" iyz="0" izz="0.0009104630623463116"',
-     'iyy="0.0009104630623463116" iyz="0" izz="0.003"', ["proximal_1", "triangle"]),
+    ('ixx="3.169093370281154e-05"', 'ixx="-3e-05"', ["proximal_1", "positive semi-definite"]),
     ('<axis xyz="0 0 1.0"/>', '<axis xyz="0 0 0"/>', ["mot1", "axis", "zero"]),
     ('<joint name="mot1" type="revolute">', '<joint name="mot1" type="hinge">',
      ["mot1", "hinge", "revolute"]),
@@ -84,6 +82,26 @@ def test_bad_urdf_value_is_one_line_naming_the_culprit(tmp_path, capfd, old, new
         assert w in msg, (w, msg)
     out, err = capfd.readouterr()
     assert err == "" and out == ""  # nothing from Pinocchio's C++ parser
+
+
+def test_impossible_inertia_is_analysed_with_a_warning(tmp_path, caplog):
+    """A tensor breaking the triangle inequality (izz > ixx + iyy) is still positive
+    definite: analysed as given, with a warning naming the file and the link (real CAD
+    exports carry such tensors on small parts)."""
+    d = _package(tmp_path, 'iyy="0.0009104630623463116" iyz="0" izz="0.0009104630623463116"',
+                 'iyy="0.0009104630623463116" iyz="0" izz="0.003"')
+    with caplog.at_level("WARNING", logger="pinflex"):
+        pinflex.load(d)
+    msgs = [r.getMessage() for r in caplog.records if "triangle" in r.getMessage()]
+    assert len(msgs) == 1 and "proximal_1" in msgs[0] and "robot.urdf" in msgs[0], msgs
+
+
+def test_slender_rod_inertia_is_accepted(tmp_path):
+    """A zero principal moment (a slender rod about its own axis, ixx = 0 as exported by
+    many tools) is positive semi-definite and physically possible (0 + I >= I)."""
+    d = _package(tmp_path, 'ixx="3.169093370281154e-05"', 'ixx="0"')
+    robot = pinflex.load(d)
+    assert robot.urdf.links["proximal_1"].inertia[0, 0] == 0.0
 
 
 def test_pinocchio_refusal_is_captured(tmp_path, capfd):

@@ -158,8 +158,13 @@ def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
     """A mass >= 0 and an inertia that a rigid body can have.
 
     Zero inertia (a point mass: every principal moment below :data:`ZERO_INERTIA`) is
-    accepted; otherwise the principal moments must be positive and obey the triangle
-    inequality (each at most the sum of the other two), to 1e-9 of the largest.
+    accepted, and so is a zero principal moment (a slender rod about its axis). A negative
+    principal moment is refused: the mass matrix would be indefinite. A tensor that breaks
+    the triangle inequality (one moment larger than the sum of the other two, beyond 1e-9
+    of the largest) is physically impossible but still positive definite: it is analysed
+    as given with a warning naming the link, because CAD exports of real robots carry such
+    tensors on small parts (17 of example-robot-data 6.0.0's URDFs) and refusing the whole
+    robot would stop the user where a warning tells them what to fix.
 
     Raises:
         ModelError: naming ``where`` and the values.
@@ -172,16 +177,15 @@ def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
     if float(np.abs(ev).max()) <= ZERO_INERTIA:
         return  # a point mass (exported zeros, or round-off like 1e-35)
     tol = 1e-9 * float(np.abs(ev).max())
-    if ev[0] <= tol:
+    if ev[0] < -tol:
         raise ModelError(
-            f"{where}: inertia is not positive definite (principal moments "
+            f"{where}: inertia is not positive semi-definite (principal moments "
             f"{np.array2string(ev, precision=4)} [kg m^2])"
         )
     if ev[0] + ev[1] < ev[2] - tol:
-        raise ModelError(
-            f"{where}: inertia breaks the triangle inequality (principal moments "
-            f"{np.array2string(ev, precision=4)} [kg m^2]: {ev[0]:.4g} + {ev[1]:.4g} < {ev[2]:.4g})"
-        )
+        log.warning("%s: inertia breaks the triangle inequality (principal moments %s "
+                    "[kg m^2]: %.4g + %.4g < %.4g); analysed as given",
+                    where, np.array2string(ev, precision=4), ev[0], ev[1], ev[2])
 
 
 def _geometry(g: Any, where: str, urdf_path: Path, roots: Sequence[Path],
