@@ -12,15 +12,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+import pinflex.core.elements.clamped_counts as clamped_counts
 import pinflex.core.elements.continuous as cont
-from pinflex.core.elements.continuous import (
-    clamped_clamped_count,
-    clamped_clamped_counts,
-    dynamic_stiffness,
-    mode_shape,
-    negative_eigenvalue_count,
-    wittrick_williams,
-)
+from pinflex.core.elements.clamped_counts import clamped_clamped_count, clamped_clamped_counts
+from pinflex.core.elements.continuous import dynamic_stiffness
+from pinflex.core.solvers.ww_count import mode_shape, negative_eigenvalue_count, wittrick_williams
 from pinflex.errors import AnalysisError, ModelError
 
 # A stocky steel member with distinct Iy, Iz so that bending in both planes, axial and torsion
@@ -150,7 +146,7 @@ def test_euler_bending_count_matches_clamped_clamped_roots():
     for x in np.linspace(0.1, 18.0, 400):
         omega = x**2 * math.sqrt(EI / rhoA) / L**2
         expected = sum(r < x for r in roots)
-        assert cont._euler_bending_count(omega, L, EI, rhoA) == expected
+        assert clamped_counts._euler_bending_count(omega, L, EI, rhoA) == expected
 
 
 def test_timoshenko_count_slender_limit_equals_euler():

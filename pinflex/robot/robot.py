@@ -15,6 +15,7 @@ from typing import Any
 
 import pinocchio as pin
 
+from pinflex.core.cache import BoundedCache
 from pinflex.errors import ConfigError, InputFileError, ModelError
 from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
 from pinflex.io.urdf import UrdfInfo, read_urdf
@@ -36,7 +37,8 @@ class Robot:
         frame_link: Pinocchio frame name -> the URDF link it moves with.
         package_dir: directory holding the files (for meshes), or None.
         frame_ids: cache of frame indices by name (filled on use).
-        cache: pose-independent results (topology, link-local beams), filled on use.
+        cache: pose-independent results (topology, link-local beams), filled on use,
+            keyed by value and bounded (:class:`~pinflex.core.cache.BoundedCache`).
     """
 
     name: str
@@ -47,7 +49,7 @@ class Robot:
     frame_link: dict[str, str]
     package_dir: Path | None
     frame_ids: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
-    cache: dict[object, object] = field(default_factory=dict, repr=False, compare=False)
+    cache: BoundedCache = field(default_factory=BoundedCache, repr=False, compare=False)
 
     @property
     def actuated(self) -> tuple[str, ...]:

@@ -23,9 +23,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from pinflex.core.assembly.links import beam_axes, local_link_matrices
 from pinflex.core.elements.beam import local_axes
 from pinflex.core.inertia import Inertia
 from pinflex.core.joints import offset_rows
+from pinflex.core.reduction import craig_bampton
 from pinflex.core.sections import Material, Section, circle, rectangle
 from pinflex.core.structure import GROUND, Attachment, Beam, Closure, Joint, RigidBody, Structure
 from pinflex.errors import ConfigError, ModelError
@@ -277,6 +279,9 @@ def _placed_beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatA
             ends_local = [R.T @ (data.oMf[robot.frame_id(e, "ends")].translation - t)
                           for e in spec.ends]
         local = _beam(robot, ln, ident, atts_local, data, opts, scale, ends_local)
+        if local.kind == "elements":  # its matrices in its own axes, built once
+            Kl, Ml = local_link_matrices(local)
+            local = replace(local, local_K=Kl, local_M=Ml)
         robot.cache[key] = local
     R, t = M.rotation, M.translation
     return replace(
@@ -389,8 +394,6 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
         boundary_nodes: indices of the nodes kept (ends and attachment nodes).
         n_modes: number of fixed-interface modes kept (capped by the interior size).
     """
-    from pinflex.core.assembly import beam_axes, local_link_matrices
-
     bn = sorted(set(boundary_nodes))
     m = beam.nodes.shape[0]
     interior = 6 * (m - len(bn))
@@ -399,27 +402,10 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
     k = max(0, min(int(n_modes), interior - 1))
     Kl, Ml = local_link_matrices(beam)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
-    Kr, Mr, T = _cb_cached(Kl, Ml, tuple(bn), k)
+    dofs = [6 * i + d for i in bn for d in range(6)]
+    Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k)
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
                    axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced")
-
-
-_CB_CACHE: dict[
-    tuple[int, int, tuple[int, ...], int], tuple[FloatArray, FloatArray, FloatArray]
-] = {}
-
-
-def _cb_cached(K: FloatArray, M: FloatArray, bn: tuple[int, ...], k: int
-               ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    from pinflex.core.reduction import craig_bampton
-
-    key = (id(K), id(M), bn, k)  # the local matrices are cached objects (lru_cache)
-    if key not in _CB_CACHE:
-        dofs = [6 * i + d for i in bn for d in range(6)]
-        _CB_CACHE[key] = craig_bampton(K, M, dofs, k)
-        if len(_CB_CACHE) > 4096:
-            _CB_CACHE.clear()
-    return _CB_CACHE[key]
 
 
 def _superelement(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], brk: list[float],

@@ -1,4 +1,7 @@
-"""Exact (continuous) dynamic stiffness of a uniform 3-D beam and the Wittrick-Williams algorithm.
+"""Exact (continuous) dynamic stiffness of a uniform 3-D beam (and the theory of its counts).
+
+The clamped-clamped counts are in :mod:`pinflex.core.elements.clamped_counts`, the
+Wittrick-Williams algorithm in :mod:`pinflex.core.solvers.ww_count`.
 
 A continuous member is described by its exact frequency-dependent stiffness ``K(omega)``
 (12x12, local axes), obtained by solving the member's differential equations in closed form
@@ -54,23 +57,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Collection
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
-from pinflex.errors import AnalysisError, ModelError
+from pinflex.errors import ModelError
 
-__all__ = [
-    "COMPONENTS",
-    "MemberCounts",
-    "clamped_clamped_count",
-    "clamped_clamped_counts",
-    "dynamic_stiffness",
-    "mode_shape",
-    "negative_eigenvalue_count",
-    "wittrick_williams",
-]
+__all__ = ["COMPONENTS", "dynamic_stiffness"]
 
 #: Names of the four uncoupled parts of a straight uniform member.
 COMPONENTS: tuple[str, ...] = ("axial", "torsion", "bending_xy", "bending_xz")
@@ -89,36 +82,6 @@ _SERIES_LIMIT = 1.0
 # decaying-exponential basis instead of the matrix exponential.
 _EXPM_LIMIT = 3.0
 _N_SERIES = 12
-
-
-@dataclass(frozen=True)
-class MemberCounts:
-    """Clamped-clamped natural frequency counts of one member below a frequency.
-
-    Attributes:
-        axial: Count of the axial rod.
-        torsion: Count of the torsion shaft.
-        bending_xy: Count of bending in the x-y plane (``Iz``).
-        bending_xz: Count of bending in the x-z plane (``Iy``).
-
-    """
-
-    axial: int
-    torsion: int
-    bending_xy: int
-    bending_xz: int
-
-    def total(self, components: Collection[str] = COMPONENTS) -> int:
-        """Return the sum of the counts of the named components.
-
-        Args:
-            components: Subset of :data:`COMPONENTS`.
-
-        Returns:
-            The summed count.
-
-        """
-        return sum(int(getattr(self, c)) for c in _check_components(components))
 
 
 def _check_components(components: Collection[str]) -> tuple[str, ...]:
@@ -181,11 +144,6 @@ def _rod(omega: float, L: float, stiffness: float, inertia: float) -> np.ndarray
     a = stiffness / L * _x_cot_x(x)
     b = -stiffness / L * _x_csc_x(x)
     return np.array([[a, b], [b, a]])
-
-
-def _rod_count(omega: float, L: float, stiffness: float, inertia: float) -> int:
-    x = omega * L * math.sqrt(inertia / stiffness) / math.pi
-    return max(math.ceil(x) - 1, 0)
 
 
 # --------------------------------------------------------------------------- Euler bending
@@ -263,13 +221,6 @@ def _euler_bending(omega: float, L: float, EI: float, rhoA: float) -> np.ndarray
     )
 
 
-def _euler_bending_count(omega: float, L: float, EI: float, rhoA: float) -> int:
-    x = L * (rhoA * omega**2 / EI) ** 0.25
-    i = math.floor(x / math.pi)
-    s = 1.0 if _euler_functions(x)[0] >= 0.0 else -1.0
-    return int(i - (1.0 - (-1.0) ** i * s) / 2.0)
-
-
 # --------------------------------------------------------------------------- Timoshenko
 
 
@@ -342,30 +293,6 @@ def _timoshenko_bending(
     return 0.5 * (k + k.T)
 
 
-def _timoshenko_bending_count(
-    omega: float, L: float, EI: float, kGA: float, rhoA: float, rhoI: float
-) -> int:
-    def lower_bound(ell: float) -> float:
-        q = ell / math.pi
-        return min(EI / (2.0 * rhoA * q**4 + rhoI * q**2), kGA / (2.0 * rhoA * q**2))
-
-    w2 = omega * omega
-    n = 1
-    while lower_bound(L / n) <= w2 * (1.0 + 1e-9):
-        n += 1
-    if n == 1:
-        return 0
-    piece = _timoshenko_bending(omega, L / n, EI, kGA, rhoA, rhoI)
-    size = 2 * (n - 1)
-    k = np.zeros((size, size))
-    for e in range(n):
-        dofs = [2 * e - 2, 2 * e - 1, 2 * e, 2 * e + 1]
-        keep = [i for i, g in enumerate(dofs) if 0 <= g < size]
-        idx = [dofs[i] for i in keep]
-        k[np.ix_(idx, idx)] += piece[np.ix_(keep, keep)]
-    return negative_eigenvalue_count(k)
-
-
 # --------------------------------------------------------------------------- member API
 
 
@@ -435,222 +362,3 @@ def dynamic_stiffness(
     k[np.ix_(xy, xy)] = kb_xy
     k[np.ix_(xz, xz)] = _plane_xz(kb_xz)
     return k
-
-
-def clamped_clamped_counts(
-    omega: float,
-    L: float,
-    A: float,
-    Iy: float,
-    Iz: float,
-    J: float,
-    E: float,
-    G: float,
-    rho: float,
-    ky: float | None = None,
-    kz: float | None = None,
-    timoshenko: bool = False,
-) -> MemberCounts:
-    """Count the member's clamped-clamped natural frequencies strictly below ``omega``.
-
-    Arguments are those of :func:`dynamic_stiffness`.
-
-    Returns:
-        The count of each component.
-
-    """
-    _check_member(
-        omega, {"L": L, "A": A, "Iy": Iy, "Iz": Iz, "J": J, "E": E, "G": G, "rho": rho}
-    )
-    ky_, kz_ = _shear_factors(timoshenko, ky, kz)
-    if timoshenko:
-        b_xy = _timoshenko_bending_count(omega, L, E * Iz, ky_ * G * A, rho * A, rho * Iz)
-        b_xz = _timoshenko_bending_count(omega, L, E * Iy, kz_ * G * A, rho * A, rho * Iy)
-    else:
-        b_xy = _euler_bending_count(omega, L, E * Iz, rho * A)
-        b_xz = _euler_bending_count(omega, L, E * Iy, rho * A)
-    return MemberCounts(
-        axial=_rod_count(omega, L, E * A, rho * A),
-        torsion=_rod_count(omega, L, G * J, rho * (Iy + Iz)),
-        bending_xy=b_xy,
-        bending_xz=b_xz,
-    )
-
-
-def clamped_clamped_count(
-    omega: float,
-    L: float,
-    A: float,
-    Iy: float,
-    Iz: float,
-    J: float,
-    E: float,
-    G: float,
-    rho: float,
-    ky: float | None = None,
-    kz: float | None = None,
-    timoshenko: bool = False,
-    components: Collection[str] = COMPONENTS,
-) -> int:
-    """Return ``J0``: the member's clamped-clamped natural frequencies below ``omega``.
-
-    Args:
-        omega: Circular frequency [rad/s].
-        L: Length [m].
-        A: Area [m^2].
-        Iy: Second moment about local y [m^4].
-        Iz: Second moment about local z [m^4].
-        J: Torsion constant [m^4].
-        E: Young's modulus [Pa].
-        G: Shear modulus [Pa].
-        rho: Density [kg/m^3].
-        ky: Shear coefficient along y (Timoshenko only) [-].
-        kz: Shear coefficient along z (Timoshenko only) [-].
-        timoshenko: Timoshenko bending (see :func:`dynamic_stiffness`).
-        components: Which uncoupled parts to count (subset of :data:`COMPONENTS`); e.g.
-            ``("axial", "bending_xy")`` for an in-plane analysis that keeps only
-            ``ux, uy, rz``.
-
-    Returns:
-        The number of clamped-clamped natural frequencies strictly below ``omega``.
-
-    """
-    counts = clamped_clamped_counts(omega, L, A, Iy, Iz, J, E, G, rho, ky, kz, timoshenko)
-    return counts.total(components)
-
-
-# --------------------------------------------------------------------------- Wittrick-Williams
-
-
-def negative_eigenvalue_count(K: np.ndarray) -> int:
-    """Count the negative eigenvalues of a symmetric matrix (Sylvester inertia).
-
-    Uses the Bunch-Kaufman LDL^T factorisation (``scipy.linalg.ldl``); ``D`` has 1x1 and 2x2
-    blocks, a 2x2 block contributing one negative eigenvalue if its determinant is negative and
-    two if its determinant is positive and its trace negative.
-
-    Args:
-        K: (n, n) symmetric real matrix.
-
-    Returns:
-        The count of strictly negative eigenvalues.
-
-    Raises:
-        AnalysisError: The matrix has non-finite entries.
-
-    """
-    k = np.asarray(K, dtype=float)
-    if k.size == 0:
-        return 0
-    if not np.all(np.isfinite(k)):
-        raise AnalysisError("dynamic stiffness: matrix has non-finite entries")
-    _, d, _ = scipy.linalg.ldl(k, lower=True)
-    n = d.shape[0]
-    count = 0
-    i = 0
-    while i < n:
-        if i + 1 < n and d[i + 1, i] != 0.0:
-            a, b, c = d[i, i], d[i + 1, i], d[i + 1, i + 1]
-            det = a * c - b * b
-            if det < 0.0:
-                count += 1
-            elif a + c < 0.0:
-                count += 2
-            i += 2
-        else:
-            count += int(d[i, i] < 0.0)
-            i += 1
-    return count
-
-
-def wittrick_williams(
-    assemble_K: Callable[[float], np.ndarray],
-    j0_total: Callable[[float], int],
-    n_modes: int | None = None,
-    omega_max: float | None = None,
-    tol: float = 1e-10,
-    omega_start: float = 1.0,
-    omega_floor: float | None = None,
-) -> np.ndarray:
-    """Find the natural frequencies of a structure of continuous members, none missed.
-
-    ``J(omega) = j0_total(omega) + s{assemble_K(omega)}`` is the number of natural
-    frequencies strictly below ``omega``; each frequency is bracketed and bisected. Repeated
-    frequencies are returned repeated. Cost: one assembly and one LDL^T per evaluation, about
-    ``log2(1/tol)`` evaluations per frequency.
-
-    Args:
-        assemble_K: ``omega [rad/s] -> (n, n)`` symmetric dynamic stiffness of the structure
-            with supports and joint constraints already applied.
-        j0_total: ``omega -> `` sum over members of their clamped-clamped counts.
-        n_modes: Return the first ``n_modes`` frequencies.
-        omega_max: Or return every frequency below ``omega_max`` [rad/s].
-        tol: Relative tolerance on each frequency.
-        omega_start: First trial frequency [rad/s] when searching an upper bracket for
-            ``n_modes`` (doubled until enough frequencies are below it).
-        omega_floor: Bisection stops below this frequency [rad/s] (default ``1e-6`` times
-            the upper bracket): zero-frequency (rigid-body) modes come out as values below
-            it. Counts are unreliable anyway below about
-            ``sqrt(eps * ||K(0)|| / ||M||)``, where ``omega^2 M`` is lost in the rounding of
-            the static stiffness.
-
-    Returns:
-        (k,) natural frequencies [Hz], ascending.
-
-    Raises:
-        AnalysisError: Neither or both of ``n_modes`` and ``omega_max`` given, or no upper
-            bracket found.
-
-    """
-    cache: dict[float, int] = {0.0: 0}
-
-    def count(omega: float) -> int:
-        if omega not in cache:
-            cache[omega] = int(j0_total(omega)) + negative_eigenvalue_count(assemble_K(omega))
-        return cache[omega]
-
-    if omega_max is not None and n_modes is None:
-        hi = float(omega_max)
-        n = count(hi)
-    elif n_modes is not None and omega_max is None:
-        n = int(n_modes)
-        hi = float(omega_start)
-        for _ in range(200):
-            if count(hi) >= n:
-                break
-            hi *= 2.0
-        else:
-            raise AnalysisError(f"wittrick_williams: no upper bound found for {n} modes")
-    else:
-        raise AnalysisError("wittrick_williams: give exactly one of n_modes and omega_max")
-    floor = 1e-6 * hi if omega_floor is None else float(omega_floor)
-    freqs = np.empty(n)
-    for k in range(1, n + 1):
-        up = min(w for w, j in cache.items() if j >= k)
-        lo = max(w for w, j in cache.items() if j < k and w < up)  # robust to rounding
-        while up - lo > tol * up and up > floor:
-            mid = 0.5 * (lo + up)
-            if count(mid) >= k:
-                up = mid
-            else:
-                lo = mid
-        freqs[k - 1] = 0.5 * (lo + up) / (2.0 * math.pi)
-    return freqs
-
-
-def mode_shape(K: np.ndarray) -> np.ndarray:
-    """Return the null vector of a dynamic stiffness evaluated at a natural frequency.
-
-    Args:
-        K: (n, n) symmetric dynamic stiffness at (a converged estimate of) a natural
-            frequency.
-
-    Returns:
-        (n,) unit vector, eigenvector of the eigenvalue of smallest magnitude, largest entry
-        positive. For a mode in which every node is still (a member clamped-clamped mode) the
-        nodal shape is meaningless; the member's interior carries the motion.
-
-    """
-    w, v = np.linalg.eigh(np.asarray(K, dtype=float))
-    vec = v[:, int(np.argmin(np.abs(w)))]
-    return vec if vec[np.argmax(np.abs(vec))] > 0 else -vec

@@ -16,6 +16,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly, dense
+from pinflex.core.rank import motion_scale, rank
 from pinflex.core.structure import Attachment
 from pinflex.errors import AnalysisError
 
@@ -94,10 +95,15 @@ def frame_stiffness(
     N = a.mechanisms
     V = np.zeros((6, 0))
     if N.size:
-        PN = P @ N
-        U_, s, _ = np.linalg.svd(PN, full_matrices=True)
-        r = int(np.sum(s > 1e-9 * max(np.abs(P).max() * np.abs(N).max(), 1e-300)))
-        V = U_[:, :r]
+        # The rank policy's units: frame rotations times the robot's length, and each
+        # mechanism a unit motion in scaled generalised coordinates.
+        row = motion_scale(a.length)
+        Nu = N / np.maximum(np.linalg.norm(N * a.q_scale[:, None], axis=0), 1e-300)[None, :]
+        Ps = P * row[:, None]
+        U_, s, _ = np.linalg.svd(Ps @ Nu, full_matrices=True)
+        ref = float(np.linalg.norm(Ps / a.q_scale[None, :], 2))
+        r = rank(s, reference=ref, what=f"free directions of the frame at {att.body!r}")
+        V = np.linalg.qr(U_[:, :r] / row[:, None])[0] if r else np.zeros((6, 0))
         Qn, _ = np.linalg.qr(N)
         K = K + (np.trace(K) / K.shape[0]) * (Qn @ Qn.T)
     U = sla.null_space(V.T) if V.size else np.eye(6)

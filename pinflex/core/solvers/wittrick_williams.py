@@ -21,13 +21,10 @@ from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly, beam_axes, dense, rotate_block
 from pinflex.core.elements.beam import assemble_chain
-from pinflex.core.elements.continuous import (
-    clamped_clamped_count,
-    dynamic_stiffness,
-    mode_shape,
-    wittrick_williams,
-)
+from pinflex.core.elements.clamped_counts import clamped_clamped_count
+from pinflex.core.elements.continuous import dynamic_stiffness
 from pinflex.core.solvers.modal import Eigen, _split_massless
+from pinflex.core.solvers.ww_count import mode_shape, wittrick_williams
 from pinflex.core.structure import Beam
 from pinflex.errors import AnalysisError
 

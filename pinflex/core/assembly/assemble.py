@@ -1,0 +1,185 @@
+"""Assembly of the stiffness and mass matrices of a :class:`~pinflex.core.structure.Structure`.
+
+Coordinates, from the most detailed to the final ones:
+
+* raw ``x``: 6 displacements per beam node and per rigid body, plus the coordinates
+  ``theta`` of every joint (layout in :class:`Layout`). Element matrices live here.
+* tree ``z``: the independent ones of the joint tree: beam nodes (except the node a
+  beam hangs on through its parent joint) and joint coordinates. Along the tree, a
+  child's displacement at the joint is its parent's plus ``H theta`` (eq. 8), and rigid
+  offsets carry it to the child's reference point (eq. 7): ``x = T_tree z``.
+* generalised ``q``: what remains after the loop closures (and, in the ``condensed``
+  formulation, the strain-energy minimisation over passive joint coordinates) are
+  eliminated: ``z = T_c q`` (:mod:`pinflex.core.elimination`, :mod:`pinflex.core.condensation`).
+
+``K = T^T K_raw T`` and ``M = T^T M_raw T`` with ``T = T_tree T_c``, all sparse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from pinflex.core.assembly.layout import Layout, characteristic_length
+from pinflex.core.assembly.links import BeamMatrices, beam_matrices
+from pinflex.core.assembly.mechanisms import mechanisms
+from pinflex.core.assembly.raw import project_blocks, raw_matrices
+from pinflex.core.assembly.tree import TreeBuilder
+from pinflex.core.condensation import condensation_rows
+from pinflex.core.elimination import Elimination, eliminate
+from pinflex.core.storage import DENSE_MAX
+from pinflex.core.structure import Attachment, Structure
+from pinflex.errors import ModelError
+
+FloatArray = NDArray[np.float64]
+
+FORMULATIONS = ("exact", "condensed")
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """Assembled stiffness and mass of a structure.
+
+    Attributes:
+        structure: the structure assembled.
+        formulation: ``"exact"`` or ``"condensed"``.
+        layout: raw coordinate layout.
+        K: (n, n) stiffness in generalised coordinates q: a dense ndarray for models of
+            up to :data:`~pinflex.core.storage.DENSE_MAX` raw coordinates, scipy.sparse
+            CSR above (use :func:`~pinflex.core.storage.dense` for an array either way).
+        M: (n, n) mass (dense or sparse as ``K``).
+        T: (n_raw, n) map raw = T q (dense for small models, sparse above, as ``K``).
+        _K_raw: sparse raw stiffness when assembled sparse, else None (see ``K_raw``).
+        _M_raw: sparse raw mass when assembled sparse, else None (see ``M_raw``).
+        beam_mats: element matrices of each beam (for energies and recovery).
+        mechanisms: (n, r) basis of the zero-stiffness motions in q (kinematic rank test).
+        mechanism_theta: (n_theta_free, r) the same motions as free joint coordinates.
+        free_coords: (n_theta_free,) (joint index, column) of each free joint coordinate.
+        length: characteristic length of the robot [m].
+        closure_rank: number of independent closure (+condensation) equations.
+    """
+
+    structure: Structure
+    formulation: str
+    layout: Layout
+    K: FloatArray | sp.csr_matrix
+    M: FloatArray | sp.csr_matrix
+    T: FloatArray | sp.csr_matrix
+    _K_raw: sp.csr_matrix | None
+    beam_mats: dict[str, BeamMatrices]
+    mechanisms: FloatArray
+    mechanism_theta: FloatArray
+    free_coords: tuple[tuple[int, int], ...]
+    length: float
+    closure_rank: int
+    _M_raw: sp.csr_matrix | None
+    builder: TreeBuilder = field(repr=False, compare=False)
+    elimination: Elimination = field(repr=False, compare=False)
+
+    @property
+    def K_raw(self) -> sp.csr_matrix:
+        """(n_raw, n_raw) sparse stiffness in raw coordinates (built on demand)."""
+        if self._K_raw is None:
+            return raw_matrices(self.structure, self.layout, self.beam_mats)[0]
+        return self._K_raw
+
+    @property
+    def M_raw(self) -> sp.csr_matrix:
+        """(n_raw, n_raw) sparse mass in raw coordinates (built on demand)."""
+        if self._M_raw is None:
+            return raw_matrices(self.structure, self.layout, self.beam_mats)[1]
+        return self._M_raw
+
+    @property
+    def q_scale(self) -> FloatArray:
+        """(n,) size of each generalised coordinate: 1, or the robot's length for an angle.
+
+        The units of the rank policy (:mod:`pinflex.core.rank`): [m] and [rad] x [m].
+        """
+        return self.builder.z_scale[self.elimination.masters]
+
+    @property
+    def n(self) -> int:
+        """Number of generalised coordinates."""
+        return int(self.K.shape[0])
+
+    def attachment_rows(self, att: Attachment) -> FloatArray:
+        """(6, n) map from q to the 6 displacements of a point of a body (world axes)."""
+        return self.elimination.apply(self.builder.port(att))
+
+
+def closure_rows(builder: TreeBuilder, s: Structure, n_z: int) -> list[FloatArray]:
+    """The loop-closure equations ``C z = 0``: one (6 or 3, n_z) block per closure."""
+    out = []
+    for c in s.closures:
+        d = builder.port(c.a) - builder.port(c.b)
+        out.append(d if c.kind == "6d" else d[:3])
+    return out
+
+
+def assemble(s: Structure, formulation: str = "exact") -> Assembly:
+    """Assemble the generalised stiffness and mass matrices of a structure.
+
+    Args:
+        s: the structure at its pose.
+        formulation: ``"exact"`` keeps every passive joint coordinate; ``"condensed"``
+            eliminates those next to a flexible link by minimising its strain energy.
+
+    Returns:
+        The :class:`Assembly`.
+
+    Raises:
+        ModelError: invalid structure or formulation.
+    """
+    if formulation not in FORMULATIONS:
+        raise ModelError(
+            f"formulation {formulation!r} is unknown; valid: {', '.join(FORMULATIONS)}"
+        )
+    s.validate()
+    layout = Layout.of(s)
+    length = characteristic_length(s)
+    mats = {b.name: beam_matrices(b) for b in s.beams}
+    builder = TreeBuilder(s, layout, length=length)
+    n_z = builder.n_z
+    eqs = closure_rows(builder, s, n_z)
+    closures = list(eqs)
+    if formulation == "condensed":
+        eqs += condensation_rows(builder, s, mats)
+    C = np.vstack(eqs) if eqs else np.zeros((0, n_z))
+    elim = eliminate(C, builder.z_scale)
+    T: FloatArray | sp.csr_matrix
+    if layout.n_raw <= DENSE_MAX and layout.n_raw * n_z <= 4_000_000:
+        # Small models (a robot at one pose): dense T, K = sum of T_b^T K_b T_b.
+        T = elim.apply(builder.dense_tree())
+        K, M = project_blocks(s, layout, mats, T)
+        K_raw = M_raw = None
+    else:
+        T = (builder.tree().T @ elim.T).tocsr()
+        K_raw, M_raw = raw_matrices(s, layout, mats)
+        Tt = T.T.tocsr()
+        K = (Tt @ K_raw @ T).tocsr()
+        M = (Tt @ M_raw @ T).tocsr()
+        K = ((K + K.T) * 0.5).tocsr()
+        M = ((M + M.T) * 0.5).tocsr()
+    mech_q, mech_theta, free_coords = mechanisms(s, builder, closures, elim)
+    return Assembly(
+        structure=s,
+        formulation=formulation,
+        layout=layout,
+        K=K,
+        M=M,
+        T=T,
+        _K_raw=K_raw,
+        _M_raw=M_raw,
+        beam_mats=mats,
+        mechanisms=mech_q,
+        mechanism_theta=mech_theta,
+        free_coords=free_coords,
+        length=length,
+        closure_rank=elim.rank,
+        builder=builder,
+        elimination=elim,
+    )

@@ -1,0 +1,108 @@
+"""Each flexible link's stiffness and mass: built in its local axes, rotated to the pose.
+
+A straight link's matrices in its own axes depend on its element lengths, section,
+material and beam theory, not on the pose: per pose only the rotation
+(:func:`rotate_block`) is applied. Who keeps the local matrices between poses is the
+caller's business (the Robot adapter stores them in the link's local ``Beam``); nothing
+is cached here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pinflex.core.elements import beam as beam_elements
+from pinflex.core.sections import Material, Section
+from pinflex.core.structure import Beam
+from pinflex.errors import ModelError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BeamMatrices:
+    """World-axes stiffness and mass of one flexible link over its raw coordinates.
+
+    Attributes:
+        K: (6 m + e, 6 m + e) stiffness [N/m, N, N m], nodes then internal coordinates.
+        M: (6 m + e, 6 m + e) mass.
+    """
+
+    K: FloatArray
+    M: FloatArray
+
+
+def straight_link_matrices(
+    lengths: tuple[float, ...], section: Section, material: Material, theory: str, lumped: bool,
+    sections: tuple[Section, ...] | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """A straight beam's assembled stiffness and mass in its local axes.
+
+    They depend only on the element lengths, the section, the material and the theory,
+    not on the pose: per pose only the rotation is applied.
+    """
+    L = np.array(lengths)
+    n = L.size
+    secs = sections if sections is not None else (section,) * n  # per element
+    ky, kz = np.array([s.shear_factors(material.nu) for s in secs]).T
+    A, Iy, Iz, J = (np.array([getattr(s, a) for s in secs]) for a in ("A", "Iy", "Iz", "J"))
+    E, G, rho = (np.full(n, v) for v in (material.E, material.G, material.rho))
+    props = beam_elements.ElementProps(L, A, Iy, Iz, J, E, G, rho, ky, kz)
+    K = beam_elements.assemble_chain(beam_elements.local_stiffness(props, theory))
+    M = beam_elements.assemble_chain(beam_elements.local_mass(props, theory, lumped=lumped))
+    K.flags.writeable = False
+    M.flags.writeable = False
+    return K, M
+
+
+def local_link_matrices(b: Beam) -> tuple[FloatArray, FloatArray]:
+    """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs."""
+    if b.local_K is not None and b.local_M is not None:
+        return b.local_K, b.local_M
+    L = np.linalg.norm(np.diff(b.nodes, axis=0), axis=1)
+    if np.any(L <= 1e-12):
+        raise ModelError(f"link {b.name!r}: zero-length beam element")
+    key = tuple(np.round(L, 12).tolist())
+    return straight_link_matrices(key, b.section, b.material, b.theory, b.mass_model == "lumped",
+                                  b.sections)
+
+
+def beam_axes(b: Beam) -> FloatArray:
+    """(3, 3) rows = the axes of the link's local matrices, in world coordinates."""
+    if b.axes is not None:
+        return b.axes
+    return beam_elements.axes_of(b.nodes[0], b.nodes[-1], b.z_ref, b.x_ref)
+
+
+def rotate_block(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
+    """``T^T A T`` for ``T`` = blockdiag(R, ..., R (2 per node), I (internal coordinates)).
+
+    Args:
+        A: (6 m + e, 6 m + e) matrix in local axes.
+        R: (3, 3) rows = local axes in world coordinates.
+        n_nodes: m.
+    """
+    k = 2 * n_nodes
+    d = 3 * k
+    out = np.array(A, dtype=float, copy=True)
+    blocks = A[:d, :d].reshape(k, 3, k, 3).transpose(0, 2, 1, 3)  # (k, k, 3, 3)
+    out[:d, :d] = (R.T @ blocks @ R).transpose(0, 2, 1, 3).reshape(d, d)
+    if A.shape[0] > d:
+        out[:d, d:] = (R.T @ A[:d, d:].reshape(k, 3, -1)).reshape(d, -1)
+        out[d:, :d] = out[:d, d:].T
+    return out
+
+
+def beam_matrices(b: Beam) -> BeamMatrices:
+    """Stiffness and mass of a flexible link in world axes, over its raw coordinates.
+
+    Raises:
+        ModelError: zero-length element.
+    """
+    R = beam_axes(b)
+    m = b.nodes.shape[0]
+    Kl, Ml = local_link_matrices(b)
+    return BeamMatrices(rotate_block(Kl, R, m), rotate_block(Ml, R, m))

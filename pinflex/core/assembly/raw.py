@@ -1,0 +1,81 @@
+"""Raw assembly: block matrices of links, rigid bodies (eq. 17) and sprung joints.
+
+Either projected block by block onto the generalised coordinates (small models, dense),
+or assembled as sparse COO matrices over the raw coordinates (large models).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from pinflex.core.assembly.layout import Layout
+from pinflex.core.assembly.links import BeamMatrices
+from pinflex.core.structure import Structure
+
+FloatArray = NDArray[np.float64]
+
+
+def project_blocks(
+    s: Structure, layout: Layout, mats: dict[str, BeamMatrices], T: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Dense ``T^T K_raw T`` and ``T^T M_raw T`` from the block-diagonal raw matrices."""
+    n = T.shape[1]
+    K = np.zeros((n, n))
+    M = np.zeros((n, n))
+    for b in s.beams:
+        o = layout.beam_offset[b.name]
+        Tb = T[o : o + b.size]
+        K += Tb.T @ mats[b.name].K @ Tb
+        M += Tb.T @ mats[b.name].M @ Tb
+    for r in s.rigid:
+        if r.parts:
+            o = layout.rigid_offset[r.name]
+            Tb = T[o : o + 6]
+            M += Tb.T @ sum(p.at(r.reference) for p in r.parts) @ Tb
+    for j in s.joints:
+        if j.dof and np.any(j.stiffness > 0):
+            o = layout.joint_offset[j.name]
+            Tb = T[o : o + j.dof]
+            K += (Tb.T * j.stiffness) @ Tb
+    return 0.5 * (K + K.T), 0.5 * (M + M.T)
+
+
+def raw_matrices(
+    s: Structure, layout: Layout, mats: dict[str, BeamMatrices]
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """Sparse ``K_raw`` and ``M_raw`` over the raw coordinates (COO assembly)."""
+    rk, ck, vk, vm = [], [], [], []
+    for b in s.beams:
+        bm = mats[b.name]
+        idx = layout.beam_offset[b.name] + np.arange(b.size)
+        rk.append(np.repeat(idx, b.size))
+        ck.append(np.tile(idx, b.size))
+        vk.append(bm.K.ravel())
+        vm.append(bm.M.ravel())
+    rm, cm, vmr = list(rk), list(ck), list(vm)
+    for r in s.rigid:
+        if not r.parts:
+            continue
+        Mb = sum(p.at(r.reference) for p in r.parts)
+        idx = layout.rigid_offset[r.name] + np.arange(6)
+        rm.append(np.repeat(idx, 6))
+        cm.append(np.tile(idx, 6))
+        vmr.append(np.asarray(Mb).ravel())
+    for j in s.joints:
+        if j.dof and np.any(j.stiffness > 0):
+            idx = layout.joint_offset[j.name] + np.arange(j.dof)
+            rk.append(idx)
+            ck.append(idx)
+            vk.append(j.stiffness.astype(float))
+    n = layout.n_raw
+
+    def coo(r: list, c: list, v: list) -> sp.csr_matrix:
+        if not r:
+            return sp.csr_matrix((n, n))
+        return sp.csr_matrix(
+            (np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=(n, n)
+        )
+
+    return coo(rk, ck, vk), coo(rm, cm, vmr)

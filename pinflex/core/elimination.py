@@ -1,0 +1,122 @@
+"""Elimination of the loop-closure equations, without Lagrange multipliers.
+
+Loop closures are linear equations ``C z = 0`` on the tree coordinates ``z`` of
+:mod:`pinflex.core.assembly` (two attachments move together). With the ``condensed``
+formulation the rows of :mod:`pinflex.core.condensation` join them. They are eliminated
+by a master-slave partition chosen by a rank-revealing (column-pivoted) QR
+factorisation, ``z = T_c q``: redundant closure equations (a rigid planar loop closed in
+3-D) are detected and dropped, with the rank policy of :mod:`pinflex.core.rank`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from pinflex.core.rank import rank as numerical_rank
+from pinflex.core.rank import scaled_rows
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Elimination:
+    """Result of eliminating linear constraints ``C z = 0``.
+
+    Attributes:
+        n_z: number of coordinates before elimination.
+        masters: (n_q,) indices of the z coordinates kept as q.
+        rank: number of independent constraint equations.
+        n_equations: number of equations given.
+        slaves: (rank,) indices of the z coordinates eliminated.
+        X: (rank, n_q) dense ``z[slaves] = X q``.
+    """
+
+    n_z: int
+    masters: NDArray[np.int64]
+    rank: int
+    n_equations: int
+    slaves: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    X: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    @cached_property
+    def T(self) -> sp.csr_matrix:
+        """(n_z, n_q) sparse map ``z = T q`` (built on first use)."""
+        n_q = self.masters.size
+        rows = [self.masters, np.repeat(self.slaves, n_q)]
+        cols = [np.arange(n_q), np.tile(np.arange(n_q), self.slaves.size)]
+        vals = [np.ones(n_q), self.X.ravel()]
+        T = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(self.n_z, n_q),
+        )
+        T.eliminate_zeros()
+        return T
+
+    def apply(self, A: FloatArray) -> FloatArray:
+        """``A @ T`` for a dense (k, n_z) ``A``, without forming ``T``."""
+        out = A[:, self.masters]
+        if self.slaves.size:
+            out = out + A[:, self.slaves] @ self.X
+        return out
+
+
+def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
+    """Eliminate the constraints ``C z = 0`` by a pivoted-QR master-slave partition.
+
+    Args:
+        C: (m, n_z) constraint equations.
+        col_scale: (n_z,) characteristic size of each coordinate (1 for translations [m],
+            a robot length for rotations [rad]) so that pivoting compares like with like.
+
+    Returns:
+        The :class:`Elimination`; with no (independent) equation ``T`` is the identity.
+    """
+    n_z = C.shape[1]
+    m = C.shape[0]
+    if m == 0:
+        return Elimination(n_z, np.arange(n_z), 0, 0)
+    Cs = scaled_rows(C, col_scale)
+    if Cs.shape[0] == 0:
+        return Elimination(n_z, np.arange(n_z), 0, m)
+    _, R, perm = sla.qr(Cs, mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    rank = numerical_rank(d, what="closure elimination")
+    slaves = perm[:rank]
+    masters_perm = perm[rank:]
+    X = sla.solve_triangular(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
+    X = (col_scale[slaves][:, None] * X) / col_scale[masters_perm][None, :]
+    X[np.abs(X) < 1e-14 * max(1.0, float(np.abs(X).max(initial=0.0)))] = 0.0
+    order = np.argsort(masters_perm)
+    masters = masters_perm[order]
+    X = X[:, order]
+    return Elimination(n_z, masters, rank, m, slaves.astype(np.int64), X)
+
+
+def null_space(C: FloatArray, col_scale: FloatArray, what: str = "null space") -> FloatArray:
+    """Orthonormal (in scaled coordinates) null space of ``C``, by SVD (a rank test).
+
+    Args:
+        C: (m, n) equations.
+        col_scale: (n,) characteristic size of each coordinate.
+        what: what is being ranked (for the DEBUG log of :func:`pinflex.core.rank.rank`).
+
+    Returns:
+        (n, r) basis of ``{x : C x = 0}`` in unscaled coordinates.
+    """
+    n = C.shape[1]
+    if n == 0:
+        return np.zeros((0, 0))
+    if C.shape[0] == 0:
+        return np.eye(n)
+    Cs = scaled_rows(C, col_scale)
+    if Cs.shape[0] == 0:
+        return np.eye(n)
+    _, s, vt = np.linalg.svd(Cs, full_matrices=True)
+    r = numerical_rank(s, what=what)
+    return vt[r:].T * col_scale[:, None]

@@ -1,0 +1,75 @@
+"""The one rank policy of the core: when is a direction independent, when is it zero.
+
+Three questions ask the same thing in different words: how many loop-closure equations
+are independent (:mod:`pinflex.core.elimination`), how many strain-free motions the
+rigid-link mechanism has (:mod:`pinflex.core.assembly.mechanisms`), and along which
+directions a frame has no stiffness (:mod:`pinflex.core.solvers.statics`). They are all
+answered here, by one function with one tolerance, on quantities made comparable first:
+translations in metres and rotations in radians times a characteristic length of the
+robot [m], so that a rotation of 1e-9 rad is not compared with a translation of 1 m.
+
+Near a singular pose a value can fall close to the threshold; such a value is logged at
+DEBUG level (it is where a rank decision is fragile).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+RANK_TOL = 1e-9
+"""Relative tolerance: a singular value below ``RANK_TOL * reference`` counts as zero."""
+
+
+def rank(values: FloatArray, reference: float | None = None, what: str = "rank") -> int:
+    """Numerical rank from singular values (or the diagonal of a pivoted QR's R).
+
+    Args:
+        values: (k,) magnitudes, largest first (singular values, or ``|diag(R)|`` of a
+            column-pivoted QR), of a matrix whose columns and rows are scaled by
+            :func:`scaled_rows` or :func:`motion_scale`.
+        reference: the size a nonzero value is compared with (default: the largest).
+        what: what is being ranked, for the DEBUG log line.
+
+    Returns:
+        The number of values above ``RANK_TOL * reference``.
+    """
+    v = np.abs(np.asarray(values, dtype=float))
+    if v.size == 0:
+        return 0
+    ref = float(v.max()) if reference is None else float(reference)
+    if not ref > 0.0:
+        return 0
+    thr = RANK_TOL * ref
+    near = v[(v > 0.1 * thr) & (v < 10.0 * thr)]
+    if near.size and log.isEnabledFor(logging.DEBUG):
+        log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the rank "
+                  "decision is fragile (a near-singular pose)", what,
+                  ", ".join(f"{x:.3g}" for x in near), thr)
+    return int(np.sum(v > thr))
+
+
+def motion_scale(length: float) -> FloatArray:
+    """(6,) the size of [ux uy uz rx ry rz]: 1 for translations [m], ``length`` for rotations."""
+    return np.array([1.0, 1.0, 1.0, length, length, length])
+
+
+def scaled_rows(C: FloatArray, col_scale: FloatArray) -> FloatArray:
+    """Scale columns, clear round-off entries, drop empty rows, normalise the others.
+
+    Args:
+        C: (m, n) equations.
+        col_scale: (n,) characteristic size of each coordinate (1 for a length [m], a
+            robot length for an angle [rad]).
+    """
+    Cs = C * col_scale[None, :]
+    big = float(np.abs(Cs).max(initial=0.0))
+    Cs = np.where(np.abs(Cs) > 1e-13 * big, Cs, 0.0)
+    norms = np.linalg.norm(Cs, axis=1)
+    keep = norms > 1e-10 * big
+    return Cs[keep] / norms[keep, None]
