@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -11,12 +12,13 @@ from numpy.typing import NDArray
 
 from pinflex._blas import one_blas_thread
 from pinflex.core.assembly import Assembly, assemble
-from pinflex.core.solvers.modal import solve
+from pinflex.core.autoreduce import error_estimates, solve_auto
+from pinflex.core.solvers.modal import Eigen, solve
 from pinflex.core.solvers.statics import Stiffness, frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
-from pinflex.core.structure import Attachment
+from pinflex.core.structure import Attachment, Structure
 from pinflex.errors import ClosureError
-from pinflex.options import JointStiffness, Options, check_count, make_options
+from pinflex.options import AUTO, JointStiffness, Options, check_count, make_options
 from pinflex.results import ModalResult
 from pinflex.robot.pose import Target, solve_pose
 from pinflex.robot.robot import Robot
@@ -34,7 +36,7 @@ def assemble_at(
     elements: int | None = None,
     lumped: bool | None = None,
     stiffness: Mapping[str, JointStiffness] | None = None,
-    reduce: int | None = None,
+    reduce: int | bool | str | None = None,
     *,
     options: Options | None = None,
 ) -> Assembly:
@@ -50,7 +52,8 @@ def assemble_at(
         elements: shortcut for ``Options.elements``.
         lumped: shortcut for ``Options.lumped``.
         stiffness: shortcut for ``Options.stiffness`` (a mapping {joint: value}).
-        reduce: shortcut for ``Options.reduce``.
+        reduce: shortcut for ``Options.reduce`` (``"auto"``, with no band to choose
+            from, assembles the full mesh).
         options: the analysis options (default: :class:`~pinflex.options.Options()`).
 
     Returns:
@@ -58,11 +61,32 @@ def assemble_at(
     """
     opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
                         lumped=lumped, stiffness=stiffness, reduce=reduce)
+    if opts.reduce == AUTO:  # no frequency band to choose modes from: the mesh as given
+        opts = replace(opts, reduce=False)
     return _assemble(robot, np.asarray(q, dtype=float), opts)
 
 
 def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
     return assemble(structure_at(robot, q, opts), opts.formulation)
+
+
+def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eigen, FloatArray]:
+    """Assemble and solve a structure: the lowest ``n`` modes and their error bounds.
+
+    With ``reduce="auto"`` each reduced link keeps the fixed-interface modes the band
+    needs (:func:`pinflex.core.autoreduce.solve_auto`); otherwise one assembly and one
+    solve, the bounds of a ``reduce=K`` model stated, 0 for the full mesh.
+    """
+    def run(st: Structure) -> tuple[Assembly, Eigen]:
+        a = assemble(st, opts.formulation)
+        if any(b.kind == "continuous" for b in st.beams):
+            return a, solve_continuous(a, n)
+        return a, solve(a.K, a.M, n, a.mechanisms)
+
+    if opts.reduce == AUTO and any(b.reduction is not None for b in s.beams):
+        return solve_auto(s, run)
+    a, eig = run(s)
+    return a, eig, error_estimates(a, eig.omega2, eig.shapes)
 
 
 def modes(
@@ -74,7 +98,7 @@ def modes(
     elements: int | None = None,
     lumped: bool | None = None,
     stiffness: Mapping[str, JointStiffness] | None = None,
-    reduce: int | None = None,
+    reduce: int | bool | str | None = None,
     *,
     options: Options | None = None,
 ) -> ModalResult:
@@ -92,8 +116,9 @@ def modes(
         elements: elements per flexible link, or None for flex.toml's.
         lumped: lumped beam mass instead of consistent.
         stiffness: extra joint stiffness {joint: [N/m or N m/rad] or "locked"}.
-        reduce: Craig-Bampton reduction of every meshed link onto its attachment nodes
-            with this many fixed-interface modes (fewer DOFs, for speed); None: full mesh.
+        reduce: ``"auto"`` (default: each meshed link reduced onto its attachment nodes
+            with the modes the band needs, an error bound per mode in the result),
+            ``False`` (the full mesh as given) or K (Craig-Bampton, K modes per link).
         options: the analysis options; the shortcuts above are applied on top.
 
     Returns:
@@ -117,11 +142,7 @@ def _modes(
     n_modes = robot.flex.modes if n is None else check_count(n, "number of modes n", 1)
     with one_blas_thread():  # small dense LAPACK work: one thread is faster (see _blas)
         p = solve_pose(robot, pose, q0=q0)
-        a = _assemble(robot, p.q, opts)
-        if any(b.kind == "continuous" for b in a.structure.beams):
-            eig = solve_continuous(a, n_modes)
-        else:
-            eig = solve(a.K, a.M, n_modes, a.mechanisms)
+        a, eig, est = solve_structure(structure_at(robot, p.q, opts), n_modes, opts)
     res = ModalResult(
         robot=robot.name,
         pose=p.name,
@@ -130,6 +151,7 @@ def _modes(
         frequencies_hz=eig.frequencies_hz,
         shapes=eig.shapes,
         assembly=a,
+        error_estimate=est,
     )
     if log.isEnabledFor(logging.INFO):
         for i, m in enumerate(res.mechanisms):
@@ -161,7 +183,7 @@ class Analyzer:
                  beam: str | None = None, elements: int | None = None,
                  lumped: bool | None = None,
                  stiffness: Mapping[str, JointStiffness] | None = None,
-                 reduce: int | None = None, warm_start: bool = False, *,
+                 reduce: int | bool | str | None = None, warm_start: bool = False, *,
                  options: Options | None = None) -> None:
         self.robot = robot
         self.n = None if n is None else check_count(n, "number of modes n", 1)
@@ -199,7 +221,7 @@ def stiffness(
     stiffness: Mapping[str, JointStiffness] | None = None,
     *,
     lumped: bool | None = None,
-    reduce: int | None = None,
+    reduce: int | bool | str | None = None,
     options: Options | None = None,
 ) -> Stiffness:
     """Cartesian stiffness of a frame (the platform, the tool) at a pose.
@@ -226,6 +248,12 @@ def stiffness(
     opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
                         lumped=lumped, stiffness=stiffness, reduce=reduce)
     fid = robot.frame_id(frame, "stiffness frame")
+    if opts.reduce == AUTO:
+        # A static answer: Guyan condensation onto the attachment nodes is exact for it,
+        # unless the frame sits inside a flexible link (then the full mesh).
+        on_link = robot.frame_link[frame] in {k for k, v in robot.flex.links.items()
+                                              if not v.rigid}
+        opts = replace(opts, reduce=False if on_link else 0)
     with one_blas_thread():
         p = solve_pose(robot, pose)
         a = _assemble(robot, p.q, opts)

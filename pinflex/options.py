@@ -19,6 +19,7 @@ from pinflex.errors import ConfigError
 from pinflex.io.package import BEAMS
 
 LOCKED = "locked"
+AUTO = "auto"
 
 JointStiffness = float | str  # [N/m or N m/rad], or "locked"
 
@@ -36,6 +37,26 @@ def check_count(value: object, what: str, minimum: int) -> int:
         ok, value = True, int(value)
     if not ok or int(value) < minimum:  # type: ignore[call-overload]
         raise ConfigError(f"{what} = {value!r} must be a whole number >= {minimum}")
+    return int(value)  # type: ignore[call-overload]
+
+
+def check_reduce(value: object, what: str = "reduce") -> int | bool | str:
+    """``"auto"``, ``False`` (the full mesh) or a whole number K >= 0 (None: ``"auto"``).
+
+    Raises:
+        ConfigError: anything else, naming the value and the valid choices.
+    """
+    if value is None or value == AUTO:
+        return AUTO
+    if value is False:
+        return False
+    ok = isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(value, float) and value.is_integer():
+        ok, value = True, int(value)
+    if not ok or int(value) < 0:  # type: ignore[call-overload]
+        raise ConfigError(f"{what} = {value!r} is not valid; valid: \"auto\" (default), false "
+                          f"(the full mesh) or a whole number >= 0 of fixed-interface modes "
+                          f"per link (0: Guyan)")
     return int(value)  # type: ignore[call-overload]
 
 
@@ -69,8 +90,12 @@ class Options:
         lumped: lumped instead of consistent beam mass.
         stiffness: extra joint stiffness, ``((joint, value), ...)`` sorted by joint; a value
             is [N/m or N m/rad] or ``"locked"``. Built from a mapping by :meth:`merged`.
-        reduce: Craig-Bampton reduction of every meshed flexible link onto its attachment
-            nodes keeping this many fixed-interface modes (0: Guyan); None: the full mesh.
+        reduce: ``"auto"`` (default): every meshed flexible link reduced onto its
+            attachment nodes (Craig-Bampton) with the fixed-interface modes the requested
+            band needs, and an error bound per mode (:mod:`pinflex.core.autoreduce`);
+            ``False``: the full mesh as given; a whole number K >= 0: Craig-Bampton with
+            K fixed-interface modes per link (0: Guyan; ``False`` is not 0). None (not
+            given) is the default.
     """
 
     formulation: str = "exact"
@@ -78,7 +103,7 @@ class Options:
     elements: int | None = None
     lumped: bool = False
     stiffness: tuple[tuple[str, JointStiffness], ...] = field(default=())
-    reduce: int | None = None
+    reduce: int | bool | str | None = AUTO
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -88,8 +113,7 @@ class Options:
             raise ConfigError(f"beam {self.beam!r} is unknown; valid: {', '.join(BEAMS)}")
         if self.elements is not None:
             object.__setattr__(self, "elements", check_count(self.elements, "elements", 1))
-        if self.reduce is not None:
-            object.__setattr__(self, "reduce", check_count(self.reduce, "reduce", 0))
+        object.__setattr__(self, "reduce", check_reduce(self.reduce))
         if not isinstance(self.lumped, bool):
             raise ConfigError(f"lumped = {self.lumped!r} must be true or false")
         st = self.stiffness
@@ -100,6 +124,26 @@ class Options:
             raise ConfigError(f"stiffness = {st!r} must map joint names to stiffness "
                               f"values") from e
         object.__setattr__(self, "stiffness", pairs)
+
+    def _key(self) -> tuple[object, ...]:
+        # reduce=False and reduce=0 are equal in Python (False == 0): not here.
+        return (self.formulation, self.beam, self.elements, self.lumped, self.stiffness,
+                type(self.reduce).__name__, self.reduce)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Options) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    @property
+    def reduce_key(self) -> tuple[str, int]:
+        """``reduce`` as a cache key that tells ``False`` (the full mesh) from ``0`` (Guyan)."""
+        if self.reduce is False:
+            return ("full", 0)
+        if self.reduce == AUTO:
+            return ("auto", 0)
+        return ("modes", int(self.reduce))  # type: ignore[arg-type]
 
     @property
     def joint_stiffness(self) -> dict[str, JointStiffness]:

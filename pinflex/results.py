@@ -64,6 +64,9 @@ class ModalResult:
         frequencies_hz: (n,) natural frequencies [Hz], ascending (elastic modes only).
         shapes: (dofs, n) mass-normalised mode shapes in generalised coordinates.
         assembly: the assembled model (K, M, DOF map ``T``).
+        error_estimate: (n,) bound on each frequency's relative error against the full
+            mesh as given, from the reduction (0 for the full mesh; see
+            :mod:`pinflex.core.autoreduce`).
     """
 
     robot: str
@@ -73,6 +76,16 @@ class ModalResult:
     frequencies_hz: FloatArray
     shapes: FloatArray
     assembly: Assembly = field(repr=False)
+    error_estimate: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        if self.error_estimate is None:
+            object.__setattr__(self, "error_estimate", np.zeros(self.frequencies_hz.size))
+
+    @property
+    def _estimate(self) -> FloatArray:
+        return np.zeros(self.frequencies_hz.size) if self.error_estimate is None \
+            else self.error_estimate
 
     @property
     def n_mechanisms(self) -> int:
@@ -111,6 +124,22 @@ class ModalResult:
             mode: mode number, 1-based as in the table and the CLI.
         """
         return np.asarray(self.assembly.T @ self.shapes[:, self._col(mode)])
+
+    def raw_nodes(self, mode: int) -> FloatArray:
+        """:meth:`raw` without the links' internal (modal) coordinates.
+
+        Its length does not depend on how many fixed-interface modes a reduced link keeps,
+        so shapes of different poses compare (mode tracking in maps).
+
+        Args:
+            mode: mode number, 1-based.
+        """
+        x = self.raw(mode)
+        lay = self.assembly.layout
+        drop = [np.arange(lay.beam_offset[b.name] + 6 * b.nodes.shape[0],
+                          lay.beam_offset[b.name] + b.size)
+                for b in self.assembly.structure.beams if b.n_internal]
+        return np.delete(x, np.concatenate(drop)) if drop else x
 
     def _col(self, mode: int) -> int:
         n = self.frequencies_hz.size
@@ -152,10 +181,12 @@ class ModalResult:
             "formulation": self.formulation,
             "dofs": self.dofs,
             "frequencies_hz": [float(f) for f in self.frequencies_hz],
+            "error_estimate": [float(e) for e in self._estimate],
             "modes": [
                 {
                     "index": i + 1,
                     "frequency_hz": float(f),
+                    "error_estimate": float(self._estimate[i]),
                     "strain_energy": {k: round(v, 6) for k, v in self.strain_energy[i].items()},
                     "kinetic_energy": {k: round(v, 6) for k, v in self.kinetic_energy[i].items()},
                 }

@@ -70,8 +70,9 @@ def test_condensed_bounds_exact_on_2prrr() -> None:
     # higher or equal; with 4 elements per link the first 6 agree within 1 % (measured:
     # <= 0.002 %).
     robot = pinflex.load("2prrr")
-    ex = pinflex.modes(robot, n=10, formulation="exact")
-    co = pinflex.modes(robot, n=10, formulation="condensed")
+    # on the mesh as given (both formulations of the same full mesh)
+    ex = pinflex.modes(robot, n=10, formulation="exact", reduce=False)
+    co = pinflex.modes(robot, n=10, formulation="condensed", reduce=False)
     assert co.dofs < ex.dofs
     assert np.all(co.frequencies_hz >= ex.frequencies_hz * (1 - 1e-9))
     assert np.all(co.frequencies_hz[:6] <= ex.frequencies_hz[:6] * 1.01)
@@ -83,7 +84,8 @@ def test_assemble_at_user_configuration() -> None:
     a = pinflex.assemble_at(robot, pose.q)
     assert a.K.shape == a.M.shape == (a.n, a.n)
     assert abs(a.K - a.K.T).max() <= 1e-9 * abs(a.K).max()
-    res = pinflex.modes(robot, pose={"mot1": 0.05, "mot2": -0.02})
+    # assemble_at assembles the mesh as given (no band to reduce for)
+    res = pinflex.modes(robot, pose={"mot1": 0.05, "mot2": -0.02}, reduce=False)
     assert res.dofs == a.n
     assert pose.gap < 1e-9
 

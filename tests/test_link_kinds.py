@@ -84,7 +84,7 @@ def test_continuous_links_match_converged_fe(name: str) -> None:
     # the target is 0.05 % on the first 10 modes; measured <= 6e-8, mechanisms
     # (2prrr: 3) counted apart by the Wittrick-Williams count.
     robot = pinflex.load(name)
-    fe = pinflex.modes(robot, n=10, elements=64)
+    fe = pinflex.modes(robot, n=10, elements=64, reduce=False)  # the converged mesh itself
     ex = pinflex.modes(robot, n=10, beam="continuous")
     np.testing.assert_allclose(ex.frequencies_hz, fe.frequencies_hz, rtol=5e-4)
     assert np.max(np.abs(ex.frequencies_hz / fe.frequencies_hz - 1)) < 1e-6
@@ -97,9 +97,9 @@ def test_reduced_links_converge() -> None:
     # Craig-Bampton reduction of every link onto its attachment nodes (for speed):
     # measured on the Stewart platform, 8 elements, 10 modes kept per link: 5e-6.
     robot = pinflex.load("stewart")
-    ref = pinflex.modes(robot, n=10, elements=32).frequencies_hz
+    ref = pinflex.modes(robot, n=10, elements=32, reduce=False).frequencies_hz
     red = pinflex.modes(robot, n=10, elements=8, reduce=10)
-    assert red.dofs < pinflex.modes(robot, n=10, elements=8).dofs
+    assert red.dofs < pinflex.modes(robot, n=10, elements=8, reduce=False).dofs
     assert np.max(np.abs(red.frequencies_hz / ref - 1)) < 2e-5
 
 

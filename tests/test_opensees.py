@@ -22,7 +22,9 @@ ELEMENTS = 8
 
 
 def _pinflex(name: str) -> np.ndarray:
-    res = pinflex.modes(pinflex.load(om.ROBOTS / name), n=N_MODES, elements=ELEMENTS)
+    # the same mesh as the OpenSees model (reduce=False: not the default automatic reduction)
+    res = pinflex.modes(pinflex.load(om.ROBOTS / name), n=N_MODES, elements=ELEMENTS,
+                        reduce=False)
     assert len(res.mechanisms) == 0
     return res.frequencies_hz
 
@@ -90,7 +92,7 @@ def test_stewart_actuator_stiffness_is_the_same_spring():
     k = 2e8
     f_os = om.stewart_frequencies(N_MODES, ELEMENTS, penalty=1e14, k_act=k)
     robot = pinflex.load(om.ROBOTS / "stewart")
-    res = pinflex.modes(robot, n=N_MODES, elements=ELEMENTS,
+    res = pinflex.modes(robot, n=N_MODES, elements=ELEMENTS, reduce=False,
                         stiffness={f"mot_{i}": k for i in range(1, 7)})
     np.testing.assert_allclose(res.frequencies_hz, f_os, rtol=1e-5)
     assert res.frequencies_hz[0] > _pinflex("stewart")[0] * 1.5

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from pinflex import __version__
-from pinflex.cli.map import add_map_parser
+from pinflex.cli.map import add_map_parser, reduce_arg
 from pinflex.cli.view import add_view_parser
 from pinflex.errors import PinflexError
 from pinflex.results import ModalResult
@@ -34,7 +34,10 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--formulation", choices=("exact", "condensed"), default="exact")
     m.add_argument("--beam", choices=("euler", "timoshenko", "continuous"), default=None)
     m.add_argument("--reduce", type=int, default=None, metavar="K",
-                   help="Craig-Bampton reduction of each link to its attachment nodes + K modes")
+                   help="Craig-Bampton reduction of each link to its attachment nodes + K modes "
+                        "(default: automatic, with an error bound per mode)")
+    m.add_argument("--no-reduce", action="store_true",
+                   help="analyse the full mesh as given (no automatic reduction)")
     m.add_argument("--elements", type=int, default=None, help="elements per flexible link")
     m.add_argument("--lumped", action="store_true", help="lumped beam mass")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
@@ -138,7 +141,7 @@ def _modes(args: argparse.Namespace) -> int:
         stiff.update(_pairs(s, "--stiffness"))
     options = pinflex.Options(formulation=args.formulation, beam=args.beam,
                               elements=args.elements, lumped=args.lumped,
-                              stiffness=stiff, reduce=args.reduce)  # type: ignore[arg-type]
+                              stiffness=stiff, reduce=reduce_arg(args))  # type: ignore[arg-type]
     res = pinflex.modes(robot, pose=pose, n=args.n, options=options)  # type: ignore[arg-type]
     for i, m in enumerate(res.mechanisms):
         print(f"pinflex: zero-stiffness motion {i + 1}: {m.describe()}", file=sys.stderr)

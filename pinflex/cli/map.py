@@ -30,6 +30,15 @@ grid syntax: NAME=start:stop:count (count values, both ends included) or NAME=va
 An interrupted run continues where it stopped when rerun with the same --out."""
 
 
+def reduce_arg(args: argparse.Namespace) -> int | bool | None:
+    """``--reduce K`` / ``--no-reduce`` as an Options.reduce value (None: the default, auto)."""
+    if getattr(args, "no_reduce", False):
+        if args.reduce is not None:
+            raise PinflexError("--reduce and --no-reduce: give one of them")
+        return False
+    return None if args.reduce is None else int(args.reduce)
+
+
 def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``map`` command to an ``argparse`` subparsers object; returns its parser."""
     m: argparse.ArgumentParser = subparsers.add_parser(
@@ -52,7 +61,9 @@ def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
     m.add_argument("--elements", type=int, default=None, help="elements per flexible link")
     m.add_argument("--reduce", type=int, default=None, metavar="K",
                    help="Craig-Bampton reduction of each link to its attachment nodes + K modes "
-                        "(faster maps)")
+                        "(default: automatic, with an error bound per mode)")
+    m.add_argument("--no-reduce", action="store_true",
+                   help="analyse the full mesh as given (no automatic reduction)")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     m.add_argument("--flex", help="flex.toml path")
     m.add_argument("--package-dir", action="append", metavar="DIR",
@@ -144,7 +155,7 @@ def run_map(args: argparse.Namespace) -> int:
         robot = load(args.robot, closures=args.closures, flex=args.flex,
                      package_dir=args.package_dir)
         options = {k: v for k, v in (("beam", args.beam), ("elements", args.elements),
-                                     ("reduce", args.reduce)) if v is not None}
+                                     ("reduce", reduce_arg(args))) if v is not None}
         progress = bool(args.progress) or sys.stderr.isatty()
         res = run(robot, grid=grid, platform=platform, frame=args.frame, n=args.n,
                   pose=_pose_arg(args.pose), formulation=args.formulation, options=options,

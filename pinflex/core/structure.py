@@ -29,6 +29,32 @@ MASS_MODELS = ("consistent", "lumped")
 
 
 @dataclass(frozen=True)
+class LinkReduction:
+    """A Craig-Bampton link's fixed-interface spectrum and residual form (local axes).
+
+    With ``B = M_ii Psi + M_ib`` (the inertia the static modes leave in the interior), a
+    reduced mode's residual on the full mesh of the link, in the ``K^-1`` norm, is
+    ``omega^4 u_b^T E u_b`` with ``E = G - C^T diag(1/omega2) C`` over the kept modes
+    (:mod:`pinflex.core.autoreduce`).
+
+    Attributes:
+        omega2: (k,) kept fixed-interface eigenvalues [rad^2/s^2], ascending.
+        cut: the first fixed-interface eigenvalue not kept [rad^2/s^2] (inf: none left).
+        G: (nb, nb) ``B^T K_ii^-1 B``.
+        C: (k, nb) ``Phi^T B`` (mass-normalised fixed-interface modes ``Phi``).
+    """
+
+    omega2: FloatArray
+    cut: float
+    G: FloatArray
+    C: FloatArray
+
+    def residual_form(self) -> FloatArray:
+        """(nb, nb) ``E``: the part of ``G`` the kept modes do not represent."""
+        return self.G - self.C.T @ (self.C / self.omega2[:, None])
+
+
+@dataclass(frozen=True)
 class Beam:
     """A flexible link discretised into two-node beam elements.
 
@@ -54,6 +80,8 @@ class Beam:
         kind: ``"elements"``, ``"superelement"``, ``"reduced"`` or ``"continuous"``.
         sections: optional per-element sections (m - 1 of them, node i to i + 1) of a
             tapered or stepped link; None: ``section`` everywhere.
+        reduction: for a Craig-Bampton link, what its a-posteriori error estimate needs
+            (:class:`LinkReduction`, :mod:`pinflex.core.autoreduce`), else None.
     """
 
     name: str
@@ -71,6 +99,7 @@ class Beam:
     recovery: tuple[FloatArray, FloatArray] | None = None
     kind: str = "elements"
     sections: tuple[Section, ...] | None = None
+    reduction: LinkReduction | None = None
 
     @property
     def size(self) -> int:

@@ -24,6 +24,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.links import beam_axes, local_link_matrices
+from pinflex.core.autoreduce import craig_bampton_family, reduction_of
 from pinflex.core.elements.beam import local_axes
 from pinflex.core.inertia import Inertia
 from pinflex.core.joints import offset_rows
@@ -31,7 +32,7 @@ from pinflex.core.reduction import craig_bampton
 from pinflex.core.sections import Material, Section, circle, rectangle
 from pinflex.core.structure import GROUND, Attachment, Beam, Closure, Joint, RigidBody, Structure
 from pinflex.errors import ConfigError, ModelError
-from pinflex.options import LOCKED, Options
+from pinflex.options import AUTO, LOCKED, Options
 from pinflex.robot.robot import Robot
 
 log = logging.getLogger(__name__)
@@ -267,7 +268,7 @@ def _placed_beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatA
     A flexible link's attachments are fixed in its own frame, so its stations, section,
     local matrices and any reduction do not depend on the pose.
     """
-    key = ("beam", ln, opts.beam, opts.elements, opts.lumped, opts.reduce)
+    key = ("beam", ln, opts.beam, opts.elements, opts.lumped, opts.reduce_key)
     local = cast("Beam | None", robot.cache.get(key))
     if local is None:
         ident = pin.SE3.Identity()
@@ -376,9 +377,12 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
         mat = Material(mat.E, mat.G, m / volume, mat.name)
     beam = Beam(ln, nodes, section, mat, theory, z_ref, x_ref,
                 "lumped" if opts.lumped else "consistent", kind=kind, sections=sections)
-    if opts.reduce is not None and kind == "elements":
-        beam = reduce_beam(beam, [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk],
-                           opts.reduce)
+    if opts.reduce is not False and kind == "elements":
+        bn = [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk]
+        if opts.reduce == AUTO:
+            beam = reduce_beam_auto(beam, bn)
+        else:
+            beam = reduce_beam(beam, bn, int(opts.reduce))  # type: ignore[arg-type]
     return beam
 
 
@@ -405,7 +409,27 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
     dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k)
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
-                   axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced")
+                   axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced",
+                   reduction=reduction_of(Kl, Ml, dofs, T))
+
+
+def reduce_beam_auto(beam: Beam, boundary_nodes: list[int]) -> Beam:
+    """A meshed beam reduced onto some of its nodes with every fixed-interface mode.
+
+    :func:`pinflex.core.autoreduce.solve_auto` keeps, per pose, the leading modes the
+    requested band needs (a slice of these matrices).
+    """
+    bn = sorted(set(boundary_nodes))
+    m = beam.nodes.shape[0]
+    if m == len(bn):
+        return beam
+    Kl, Ml = local_link_matrices(beam)
+    stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
+    dofs = [6 * i + d for i in bn for d in range(6)]
+    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs)
+    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
+                   axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
+                   recovery=(stations, T), kind="reduced", reduction=red)
 
 
 def _superelement(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], brk: list[float],

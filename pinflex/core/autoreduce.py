@@ -1,0 +1,237 @@
+"""Automatic Craig-Bampton reduction of meshed links, with an a-posteriori error bound.
+
+Every meshed link is reduced onto its attachment nodes (Craig-Bampton). How many
+fixed-interface modes each link keeps is chosen from the frequency band asked for: all
+the link's fixed-interface modes up to :data:`BAND` times the highest frequency requested,
+and more until the error bound of every requested mode is below :data:`TOLERANCE`.
+
+The error bound. A Craig-Bampton model is a Rayleigh-Ritz (Galerkin) projection of the
+full mesh, so its eigenvalues are upper bounds (``theta_j >= lambda_j``). The full space
+splits K-orthogonally into the reduced space and the link interiors' fixed-interface
+modes not kept, and the residual ``r = K phi - theta M phi`` of an expanded reduced
+eigenpair is orthogonal to the reduced space. Hence its ``K^-1`` norm is computed link by
+link from the boundary motion only:
+
+    eta^2 = ||r||^2_{K^-1} / ||phi||^2_K = theta * sum_links u_b^T E_k u_b,
+
+with ``E_k`` of :class:`~pinflex.core.structure.LinkReduction` (pose-independent, in the
+link's axes: one 12x12 quadratic form per link and mode). The full mesh has an eigenvalue
+``lambda`` with ``|theta / lambda - 1| <= eta``, so with ``theta >= lambda`` the reported
+relative frequency error ``sqrt(1 + eta) - 1`` bounds ``(f_reduced - f_full) / f_full``
+(for an isolated mode; within a cluster of modes closer than their bounds, it bounds the
+distance to the nearest full-mesh frequency). For the ``exact`` formulation the bound is
+rigorous; with ``condensed`` the strain-energy rows are those of the reduced link, and
+the bound is the reduction error of the link interiors only.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from pinflex.core.assembly import Assembly
+from pinflex.core.solvers.modal import Eigen
+from pinflex.core.structure import Beam, LinkReduction, Structure
+from pinflex.errors import AnalysisError
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+BAND = 3.0
+"""Fixed-interface modes kept: those below ``BAND`` x the highest requested frequency."""
+
+TOLERANCE = 1e-4
+"""Bound on the relative frequency error of every requested mode (0.01 %)."""
+
+SAFETY = 2.0
+"""Factor on the second-order estimate (it neglects the interaction of reduced modes)."""
+
+START_MODES = 2
+"""Fixed-interface modes per link of the first trial (the band then decides)."""
+
+
+def craig_bampton_family(
+    K: FloatArray, M: FloatArray, boundary: list[int]
+) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
+    """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
+
+    The reduced DOFs are the boundary DOFs then the fixed-interface modes in ascending
+    frequency, so keeping the first ``k`` modes is taking the leading block.
+
+    Args:
+        K: (n, n) link stiffness in its local axes.
+        M: (n, n) link mass.
+        boundary: (nb,) boundary DOF indices (attachment nodes' 6 DOFs each).
+
+    Returns:
+        ``(Kr, Mr, T, reduction)``: (nb + ni, nb + ni) reduced matrices, the (n, nb + ni)
+        transformation, and the error-estimate data.
+
+    Raises:
+        AnalysisError: the boundary does not restrain the link's rigid motions.
+    """
+    n = K.shape[0]
+    b = np.asarray(boundary, dtype=np.int64)
+    i = np.setdiff1d(np.arange(n), b)
+    Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
+    Mii, Mib = M[np.ix_(i, i)], M[np.ix_(i, b)]
+    try:
+        fac = sla.cho_factor(Kii)
+    except np.linalg.LinAlgError:
+        raise AnalysisError("a link's interior stiffness is not positive definite (its "
+                            "attachment nodes do not restrain its rigid motions)") from None
+    psi = -sla.cho_solve(fac, Kib)
+    w2, phi = sla.eigh(Kii, Mii)
+    T = np.zeros((n, b.size + i.size))
+    T[b, np.arange(b.size)] = 1.0
+    T[np.ix_(i, np.arange(b.size))] = psi
+    T[np.ix_(i, b.size + np.arange(i.size))] = phi
+    Kr = T.T @ K @ T
+    Mr = T.T @ M @ T
+    Kr = 0.5 * (Kr + Kr.T)
+    Mr = 0.5 * (Mr + Mr.T)
+    Kr[: b.size, b.size :] = 0.0
+    Kr[b.size :, : b.size] = 0.0
+    B = Mii @ psi + Mib
+    G = B.T @ sla.cho_solve(fac, B)
+    red = LinkReduction(omega2=w2, cut=float("inf"), G=0.5 * (G + G.T), C=phi.T @ B)
+    return Kr, Mr, T, red
+
+
+def reduction_of(K: FloatArray, M: FloatArray, boundary: list[int], T: FloatArray
+                 ) -> LinkReduction:
+    """The error-estimate data of a Craig-Bampton reduction already made.
+
+    Args:
+        K: (n, n) the link's stiffness in its local axes.
+        M: (n, n) the link's mass.
+        boundary: (nb,) boundary DOFs, in the order of ``T``'s first columns.
+        T: (n, nb + k) the reduction's transformation (static modes, then the k
+            mass-normalised fixed-interface modes in ascending frequency).
+    """
+    n = K.shape[0]
+    b = np.asarray(boundary, dtype=np.int64)
+    i = np.setdiff1d(np.arange(n), b)
+    psi, phi = T[i, : b.size], T[i, b.size :]
+    Kii, Mii = K[np.ix_(i, i)], M[np.ix_(i, i)]
+    B = Mii @ psi + M[np.ix_(i, b)]
+    G = B.T @ sla.cho_solve(sla.cho_factor(Kii), B)
+    k = phi.shape[1]
+    spectrum = sla.eigh(Kii, Mii, eigvals_only=True)
+    cut = float(spectrum[k]) if k < spectrum.size else float("inf")
+    return LinkReduction(omega2=spectrum[:k], cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
+
+
+def n_boundary(b: Beam) -> int:
+    """Number of boundary DOFs of a reduced link (6 per node kept)."""
+    return 6 * b.nodes.shape[0]
+
+
+def truncate(b: Beam, k: int) -> Beam:
+    """A reduced link keeping its first ``k`` fixed-interface modes (from its family)."""
+    if b.reduction is None or b.local_K is None or b.local_M is None:
+        return b
+    d = n_boundary(b) + k
+    rec = None
+    if b.recovery is not None:
+        rec = (b.recovery[0], b.recovery[1][:, :d])
+    return replace(b, local_K=b.local_K[:d, :d], local_M=b.local_M[:d, :d], n_internal=k,
+                   recovery=rec, reduction=LinkReduction(
+                       omega2=b.reduction.omega2[:k], G=b.reduction.G, C=b.reduction.C[:k],
+                       cut=float(b.reduction.omega2[k]) if k < b.reduction.omega2.size
+                       else float("inf")))
+
+
+def family_size(b: Beam) -> int:
+    """Fixed-interface modes available in a reduced link's family (0 if not reduced)."""
+    return 0 if b.reduction is None else int(b.reduction.omega2.size)
+
+
+def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray) -> FloatArray:
+    """Relative frequency error bound of each mode against the full mesh (see module).
+
+    Args:
+        a: the assembly of a structure with reduced links (others contribute nothing).
+        omega2: (n,) eigenvalues [rad^2/s^2].
+        shapes: (n_q, n) mass-normalised mode shapes.
+
+    Returns:
+        (n,) bounds on ``(f - f_full) / f_full``; 0 for a structure with no reduced link.
+    """
+    n = omega2.size
+    theta = np.clip(omega2, 0.0, None)
+    lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
+    quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
+    T = a.T
+    for b in a.structure.beams:
+        red = b.reduction
+        if red is None:
+            continue
+        nb = n_boundary(b)
+        o = a.layout.beam_offset[b.name]
+        ub = np.asarray(T[o : o + nb] @ shapes)  # (nb, n) world axes
+        R = b.axes if b.axes is not None else np.eye(3)
+        ul = np.einsum("ij,kjn->kin", R, ub.reshape(-1, 3, n)).reshape(nb, n)  # local axes
+        q = np.clip(np.einsum("in,ij,jn->n", ul, red.residual_form(), ul), 0.0, None)
+        lin += q
+        gap = 1.0 - theta / red.cut
+        quad += np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+    eta = np.sqrt(theta * lin)
+    linear = np.sqrt(1.0 + eta) - 1.0
+    delta = theta * quad  # relative eigenvalue error, to second order
+    with np.errstate(divide="ignore", invalid="ignore"):
+        second = np.where(delta < 0.5, SAFETY * (1.0 / np.sqrt(1.0 - np.minimum(delta, 0.5))
+                                                 - 1.0), np.inf)
+    return np.minimum(linear, second)
+
+
+def solve_auto(
+    s: Structure,
+    solve: Callable[[Structure], tuple[Assembly, Eigen]],
+    tolerance: float = TOLERANCE,
+) -> tuple[Assembly, Eigen, FloatArray]:
+    """Solve with each reduced link keeping the fixed-interface modes the band needs.
+
+    Args:
+        s: the structure, its reduced links carrying every fixed-interface mode.
+        solve: structure -> (assembly, eigenpairs of the requested modes).
+        tolerance: bound on every requested mode's relative frequency error.
+
+    Returns:
+        (assembly, eigenpairs, error bounds (m,)).
+    """
+    full = {b.name: b for b in s.beams}
+    kmax = {name: family_size(b) for name, b in full.items()}
+    ks = {name: min(START_MODES, k) for name, k in kmax.items()}
+    band = BAND
+    while True:
+        trial = replace(s, beams=tuple(truncate(full[b.name], ks[b.name]) if kmax[b.name]
+                                       else b for b in s.beams))
+        a, eig = solve(trial)
+        w2 = eig.omega2
+        est = error_estimates(a, w2, eig.shapes)
+        top = float(w2[-1]) if w2.size else 0.0
+        need = {name: int(np.searchsorted(full[name].reduction.omega2,  # type: ignore[union-attr]
+                                          band * band * top, side="right"))
+                if kmax[name] else 0 for name in full}
+        grow = {name: max(ks[name], need[name]) for name in full}
+        ok = not est.size or float(est.max()) <= tolerance
+        if grow == ks and ok:
+            return a, eig, est
+        if grow == ks:  # the band is not enough for the tolerance: widen it
+            band *= 2.0
+            grow = {name: max(ks[name], int(np.searchsorted(
+                full[name].reduction.omega2, band * band * top, side="right")))  # type: ignore[union-attr]
+                if kmax[name] else 0 for name in full}
+            if grow == ks:
+                if all(ks[name] >= kmax[name] for name in full):
+                    log.info("automatic reduction: every fixed-interface mode kept; "
+                             "largest error bound %.3g", float(est.max()))
+                    return a, eig, est
+                continue
+        ks = {name: min(k, kmax[name]) for name, k in grow.items()}

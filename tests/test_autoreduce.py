@@ -1,0 +1,101 @@
+"""Automatic reduction (the default): every mode's stated error bound holds against the
+full mesh as given (reduce=False), on the bundled robots and on a finely meshed one.
+
+The reference numbers are pinflex's own full-mesh answers (the full mesh is validated
+against OpenSeesPy and closed forms elsewhere): what is checked is the inequality
+|f_auto / f_full - 1| <= error_estimate, an invariant, not a copied value.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex.core.autoreduce import TOLERANCE
+from pinflex.errors import ConfigError
+
+
+def _check(robot: pinflex.Robot, n: int = 10, **kw: object) -> pinflex.ModalResult:
+    full = pinflex.modes(robot, n=n, reduce=False, **kw)  # type: ignore[arg-type]
+    auto = pinflex.modes(robot, n=n, **kw)  # type: ignore[arg-type]
+    assert auto.frequencies_hz.size == full.frequencies_hz.size
+    err = np.abs(auto.frequencies_hz / full.frequencies_hz - 1)
+    assert np.all(err <= auto.error_estimate + 1e-12), (err, auto.error_estimate)
+    assert np.all(auto.error_estimate <= TOLERANCE)
+    return auto
+
+
+@pytest.mark.parametrize("name", sorted(pinflex.bundled_robots()))
+def test_auto_bound_holds_on_bundled_robots(name: str) -> None:
+    _check(pinflex.load(name))
+
+
+@pytest.mark.parametrize("name", ["stewart", "fivebar"])
+def test_auto_bound_holds_with_20_elements_per_link(name: str) -> None:
+    auto = _check(pinflex.load(name), elements=20)
+    assert auto.dofs < pinflex.modes(pinflex.load(name), n=10, elements=20,
+                                     reduce=False).dofs
+
+
+def test_fixed_reduction_states_its_bound() -> None:
+    """reduce=K keeps its meaning (K modes per link) and states a bound that holds."""
+    robot = pinflex.load("stewart")
+    full = pinflex.modes(robot, n=10, elements=10, reduce=False)
+    for k in (0, 2, 5):
+        red = pinflex.modes(robot, n=10, elements=10, reduce=k)
+        err = np.abs(red.frequencies_hz / full.frequencies_hz - 1)
+        assert np.all(err <= red.error_estimate + 1e-12)
+        assert np.all(red.error_estimate > 0)
+
+
+def test_full_mesh_states_zero() -> None:
+    res = pinflex.modes(pinflex.load("fivebar"), n=4, reduce=False)
+    assert np.all(res.error_estimate == 0.0)
+
+
+@pytest.mark.parametrize("bad", [True, -1, 1.5, "fast", [2]])
+def test_reduce_values_refused(bad: object) -> None:
+    with pytest.raises(ConfigError, match="reduce") as e:
+        pinflex.Options(reduce=bad)  # type: ignore[arg-type]
+    assert "auto" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_reduce_values_accepted() -> None:
+    assert pinflex.Options().reduce == "auto"
+    assert pinflex.Options(reduce=None).reduce == "auto"
+    assert pinflex.Options(reduce=False).reduce is False
+    assert pinflex.Options(reduce=0).reduce == 0 and pinflex.Options(reduce=0).reduce is not False
+    assert pinflex.Options(reduce=3.0).reduce == 3
+
+
+def test_cli_json_error_estimate_and_no_reduce() -> None:
+    def run(*extra: str) -> dict:
+        out = subprocess.run([sys.executable, "-m", "pinflex", "modes", "fivebar", "-n", "4",
+                              "--json", *extra], capture_output=True, text=True, check=True)
+        return json.loads(out.stdout)
+
+    auto, full = run(), run("--no-reduce")
+    assert len(auto["error_estimate"]) == 4 and all(e >= 0 for e in auto["error_estimate"])
+    assert all("error_estimate" in m for m in auto["modes"])
+    assert all(e == 0 for e in full["error_estimate"])
+    assert full["dofs"] > auto["dofs"]
+    err = np.abs(np.array(auto["frequencies_hz"]) / np.array(full["frequencies_hz"]) - 1)
+    assert np.all(err <= np.array(auto["error_estimate"]) + 1e-12)
+    proc = subprocess.run([sys.executable, "-m", "pinflex", "modes", "fivebar", "--reduce", "2",
+                           "--no-reduce"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--no-reduce" in proc.stderr
+
+
+def test_false_is_not_zero() -> None:
+    """reduce=False (full mesh) and reduce=0 (Guyan) differ, whatever ran before."""
+    assert pinflex.Options(reduce=False) != pinflex.Options(reduce=0)
+    robot = pinflex.load("fivebar")
+    full = pinflex.modes(robot, n=4, reduce=False)
+    guyan = pinflex.modes(robot, n=4, reduce=0)
+    assert guyan.dofs < full.dofs
+    assert np.all(guyan.frequencies_hz >= full.frequencies_hz * (1 - 1e-12))  # Rayleigh-Ritz
