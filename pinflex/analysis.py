@@ -11,7 +11,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex._blas import one_blas_thread
-from pinflex.core.assembly import Assembly, assemble
+from pinflex.core.assembly import Assembly, assemble, dense
 from pinflex.core.autoreduce import error_estimates, solve_auto
 from pinflex.core.solvers.modal import Eigen, solve
 from pinflex.core.solvers.statics import Stiffness, frame_stiffness, principal
@@ -77,15 +77,20 @@ def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eige
     needs (:func:`pinflex.core.autoreduce.solve_auto`); otherwise one assembly and one
     solve, the bounds of a ``reduce=K`` model stated, 0 for the full mesh.
     """
-    def run(st: Structure) -> tuple[Assembly, Eigen]:
-        a = assemble(st, opts.formulation)
-        if any(b.kind == "continuous" for b in st.beams):
-            return a, solve_continuous(a, n)
-        return a, solve(a.K, a.M, n, a.mechanisms)
+    def asm(st: Structure) -> Assembly:
+        return assemble(st, opts.formulation)
 
-    if opts.reduce == AUTO and any(b.reduction is not None for b in s.beams):
-        return solve_auto(s, run)
-    a, eig = run(s)
+    def eigen(a: Assembly, keep: NDArray[np.int64]) -> Eigen:
+        if keep.size == a.n:
+            return solve(a.K, a.M, n, a.mechanisms)
+        K, M = dense(a.K), dense(a.M)
+        return solve(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], n, a.mechanisms[keep])
+
+    continuous = any(b.kind == "continuous" for b in s.beams)
+    if opts.reduce == AUTO and not continuous and any(b.reduction is not None for b in s.beams):
+        return solve_auto(s, asm, eigen)
+    a = asm(s)
+    eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
 
 

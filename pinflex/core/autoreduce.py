@@ -54,6 +54,9 @@ SAFETY = 2.0
 START_MODES = 2
 """Fixed-interface modes per link of the first trial (the band then decides)."""
 
+CAP = 16
+"""Fixed-interface modes per link assembled at first (more only if the bound needs them)."""
+
 
 def craig_bampton_family(
     K: FloatArray, M: FloatArray, boundary: list[int]
@@ -152,21 +155,10 @@ def family_size(b: Beam) -> int:
     return 0 if b.reduction is None else int(b.reduction.omega2.size)
 
 
-def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray) -> FloatArray:
-    """Relative frequency error bound of each mode against the full mesh (see module).
-
-    Args:
-        a: the assembly of a structure with reduced links (others contribute nothing).
-        omega2: (n,) eigenvalues [rad^2/s^2].
-        shapes: (n_q, n) mass-normalised mode shapes.
-
-    Returns:
-        (n,) bounds on ``(f - f_full) / f_full``; 0 for a structure with no reduced link.
-    """
-    n = omega2.size
-    theta = np.clip(omega2, 0.0, None)
-    lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
-    quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
+def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReduction, FloatArray]]:
+    """Each reduced link's boundary motion in its local axes, (nb, n) per link."""
+    n = shapes.shape[1]
+    out = []
     T = a.T
     for b in a.structure.beams:
         red = b.reduction
@@ -176,11 +168,21 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray) -> Floa
         o = a.layout.beam_offset[b.name]
         ub = np.asarray(T[o : o + nb] @ shapes)  # (nb, n) world axes
         R = b.axes if b.axes is not None else np.eye(3)
-        ul = np.einsum("ij,kjn->kin", R, ub.reshape(-1, 3, n)).reshape(nb, n)  # local axes
-        q = np.clip(np.einsum("in,ij,jn->n", ul, red.residual_form(), ul), 0.0, None)
-        lin += q
-        gap = 1.0 - theta / red.cut
-        quad += np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+        out.append((b.name, red,
+                    np.einsum("ij,kjn->kin", R, ub.reshape(-1, 3, n)).reshape(nb, n)))
+    return out
+
+
+def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, float]:
+    """(n,) ``u^T E_k u`` keeping the first ``k`` modes of the link, and the cut."""
+    g = np.einsum("in,ij,jn->n", ul, red.G, ul)
+    c = red.C[:k] @ ul  # (k, n)
+    q = g - np.sum(c * c / red.omega2[:k, None], axis=0)
+    cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
+    return np.clip(q, 0.0, None), cut
+
+
+def _bound(theta: FloatArray, lin: FloatArray, quad: FloatArray) -> FloatArray:
     eta = np.sqrt(theta * lin)
     linear = np.sqrt(1.0 + eta) - 1.0
     delta = theta * quad  # relative eigenvalue error, to second order
@@ -190,48 +192,139 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray) -> Floa
     return np.minimum(linear, second)
 
 
+def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
+                    kept: dict[str, int] | None = None) -> FloatArray:
+    """Relative frequency error bound of each mode against the full mesh (see module).
+
+    Args:
+        a: the assembly of a structure with reduced links (others contribute nothing).
+        omega2: (n,) eigenvalues [rad^2/s^2].
+        shapes: (n_q, n) mass-normalised mode shapes.
+        kept: fixed-interface modes each link's shapes use (default: all it has).
+
+    Returns:
+        (n,) bounds on ``(f - f_full) / f_full``; 0 for a structure with no reduced link.
+    """
+    n = omega2.size
+    theta = np.clip(omega2, 0.0, None)
+    lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
+    quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
+    for name, red, ul in _link_terms(a, shapes):
+        k = red.omega2.size if kept is None else kept[name]
+        q, cut = _forms(red, ul, k)
+        lin += q
+        gap = 1.0 - theta / cut
+        quad += np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+    return _bound(theta, lin, quad)
+
+
+def _predict(a: Assembly, omega2: FloatArray, shapes: FloatArray, ks: dict[str, int],
+             tolerance: float) -> dict[str, int]:
+    """Modes per link for which the bound, with these mode shapes, is within tolerance.
+
+    Each link gets an equal share of the budget; a link never keeps fewer modes than
+    those of its fixed-interface spectrum below :data:`BAND` x the highest frequency.
+    """
+    theta = np.clip(omega2, 0.0, None)
+    terms = _link_terms(a, shapes)
+    if not terms or not theta.size:
+        return ks
+    share = 0.5 * tolerance / len(terms)  # delta ~ 2 x the frequency error, SAFETY 2
+    out = dict(ks)
+    top = float(theta.max())
+    for name, red, ul in terms:
+        kmax = red.omega2.size
+        k0 = max(ks[name], int(np.searchsorted(red.omega2, BAND * BAND * top, side="right")))
+        g = np.clip(np.einsum("in,ij,jn->n", ul, red.G, ul), 0.0, None)
+        c = red.C @ ul  # (kmax, n)
+        q = g[None, :] - np.concatenate([np.zeros((1, theta.size)),
+                                         np.cumsum(c * c / red.omega2[:, None], axis=0)])
+        cuts = np.append(red.omega2, red.cut)  # (kmax + 1,) the first mode left out
+        gap = 1.0 - theta[None, :] / cuts[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = np.where(gap > 0.0, theta[None, :] * np.clip(q, 0.0, None) / gap, np.inf)
+        fine = np.flatnonzero(d.max(axis=1)[k0:] <= share)
+        out[name] = min(kmax, k0 + int(fine[0]) if fine.size else kmax)
+    return out
+
+
 def solve_auto(
     s: Structure,
-    solve: Callable[[Structure], tuple[Assembly, Eigen]],
+    assemble: Callable[[Structure], Assembly],
+    eigen: Callable[[Assembly, NDArray[np.int64]], Eigen],
     tolerance: float = TOLERANCE,
 ) -> tuple[Assembly, Eigen, FloatArray]:
     """Solve with each reduced link keeping the fixed-interface modes the band needs.
 
+    The structure is assembled once with every link carrying up to :data:`CAP`
+    fixed-interface modes; a choice of fewer modes is a choice of generalised
+    coordinates (the modal coordinates of a link are never eliminated by a closure), so
+    each trial is a solve on a sub-matrix. A first solve with :data:`START_MODES` per
+    link gives mode shapes from which each link's need is predicted; the second solve
+    is checked by the bound (and grown, rarely, until it holds).
+
     Args:
         s: the structure, its reduced links carrying every fixed-interface mode.
-        solve: structure -> (assembly, eigenpairs of the requested modes).
+        assemble: structure -> assembly.
+        eigen: (assembly, q coordinates kept) -> eigenpairs over those coordinates.
         tolerance: bound on every requested mode's relative frequency error.
 
     Returns:
-        (assembly, eigenpairs, error bounds (m,)).
+        (assembly, eigenpairs over all its coordinates (zero on those not kept), bounds).
     """
-    full = {b.name: b for b in s.beams}
-    kmax = {name: family_size(b) for name, b in full.items()}
-    ks = {name: min(START_MODES, k) for name, k in kmax.items()}
-    band = BAND
+    cap = CAP
     while True:
-        trial = replace(s, beams=tuple(truncate(full[b.name], ks[b.name]) if kmax[b.name]
-                                       else b for b in s.beams))
-        a, eig = solve(trial)
-        w2 = eig.omega2
-        est = error_estimates(a, w2, eig.shapes)
-        top = float(w2[-1]) if w2.size else 0.0
-        need = {name: int(np.searchsorted(full[name].reduction.omega2,  # type: ignore[union-attr]
-                                          band * band * top, side="right"))
-                if kmax[name] else 0 for name in full}
-        grow = {name: max(ks[name], need[name]) for name in full}
-        ok = not est.size or float(est.max()) <= tolerance
-        if grow == ks and ok:
-            return a, eig, est
-        if grow == ks:  # the band is not enough for the tolerance: widen it
-            band *= 2.0
-            grow = {name: max(ks[name], int(np.searchsorted(
-                full[name].reduction.omega2, band * band * top, side="right")))  # type: ignore[union-attr]
-                if kmax[name] else 0 for name in full}
+        fam = {b.name: truncate(b, min(cap, family_size(b))) if family_size(b) else b
+               for b in s.beams}
+        st = replace(s, beams=tuple(fam[b.name] for b in s.beams))
+        a = assemble(st)
+        kmax = {name: family_size(b) for name, b in fam.items() if family_size(b)}
+        first = _internal_q(a, kmax)
+        if first is None:  # a modal coordinate was eliminated: solve with them all
+            eig = eigen(a, np.arange(a.n))
+            return a, eig, error_estimates(a, eig.omega2, eig.shapes)
+        ks = {name: min(START_MODES, k) for name, k in kmax.items()}
+        for _ in range(8):
+            keep = _kept(a.n, first, kmax, ks)
+            eig = _padded(eigen(a, keep), keep, a.n)
+            est = error_estimates(a, eig.omega2, eig.shapes, ks)
+            if not est.size or float(est.max()) <= tolerance:
+                return a, eig, est
+            grow = _predict(a, eig.omega2, eig.shapes, ks, tolerance)
             if grow == ks:
-                if all(ks[name] >= kmax[name] for name in full):
-                    log.info("automatic reduction: every fixed-interface mode kept; "
-                             "largest error bound %.3g", float(est.max()))
-                    return a, eig, est
-                continue
-        ks = {name: min(k, kmax[name]) for name, k in grow.items()}
+                grow = {name: min(kmax[name], k + max(1, k // 2)) for name, k in ks.items()}
+            if grow == ks:
+                break
+            ks = grow
+        if all(cap >= family_size(b) for b in s.beams):
+            log.info("automatic reduction: every fixed-interface mode kept; largest error "
+                     "bound %.3g", float(est.max()))
+            return a, eig, est
+        cap = 4 * cap
+
+
+def _internal_q(a: Assembly, kmax: dict[str, int]) -> dict[str, int] | None:
+    """Q index of each reduced link's first modal coordinate (None: one was eliminated)."""
+    masters = a.elimination.masters
+    out = {}
+    for name, k in kmax.items():
+        z0 = a.builder.internal_z[name]
+        i = int(np.searchsorted(masters, z0))
+        if i + k > masters.size or not np.array_equal(masters[i : i + k], z0 + np.arange(k)):
+            return None
+        out[name] = i
+    return out
+
+
+def _kept(n: int, first: dict[str, int], kmax: dict[str, int], ks: dict[str, int]
+          ) -> NDArray[np.int64]:
+    drop = np.zeros(n, dtype=bool)
+    for name, i in first.items():
+        drop[i + ks[name] : i + kmax[name]] = True
+    return np.flatnonzero(~drop)
+
+
+def _padded(eig: Eigen, keep: NDArray[np.int64], n: int) -> Eigen:
+    V = np.zeros((n, eig.shapes.shape[1]))
+    V[keep] = eig.shapes
+    return replace(eig, shapes=V)
