@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex._blas import one_blas_thread
@@ -83,8 +84,12 @@ def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eige
     def eigen(a: Assembly, keep: NDArray[np.int64]) -> Eigen:
         if keep.size == a.n:
             return solve(a.K, a.M, n, a.mechanisms)
-        K, M = dense(a.K), dense(a.M)
-        return solve(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], n, a.mechanisms[keep])
+        if sp.issparse(a.K):
+            Ks, Ms = a.K[keep][:, keep], a.M[keep][:, keep]
+        else:
+            ix = np.ix_(keep, keep)
+            Ks, Ms = dense(a.K)[ix], dense(a.M)[ix]
+        return solve(Ks, Ms, n, a.mechanisms[keep])
 
     continuous = any(b.kind == "continuous" for b in s.beams)
     if opts.reduce == AUTO and not continuous and any(b.reduction is not None for b in s.beams):

@@ -54,11 +54,18 @@ def tilted_copy(name: str, root: str, dest, rpy=(0.3, -0.5, 0.8), xyz=(0.1, -0.2
 def test_frequencies_unchanged_when_the_robot_is_tilted(robot_name, tmp_path, pose):
     pose = {"fivebar": {"home": "home", "offset_or_tilted": "offset"},
             "stewart": {"home": "home", "offset_or_tilted": "tilted"}}[robot_name][pose]
-    ref = pinflex.modes(pinflex.load(ROBOTS / robot_name), pose=pose, n=10)
+    # The mesh as given (reduce=False): the model itself is frame-invariant to 1e-8.
+    ref = pinflex.modes(pinflex.load(ROBOTS / robot_name), pose=pose, n=10, reduce=False)
     d = tilted_copy(robot_name, MINE[robot_name], tmp_path / robot_name)
-    rot = pinflex.modes(pinflex.load(d), pose=pose, n=10)
+    rot = pinflex.modes(pinflex.load(d), pose=pose, n=10, reduce=False)
     np.testing.assert_allclose(rot.frequencies_hz, ref.frequencies_hz, rtol=1e-8)
     assert len(rot.mechanisms) == len(ref.mechanisms)
+    # The automatic reduction chooses modes per link by a threshold, which round-off of
+    # the placement may tip: the tilted answer stays within both stated bounds.
+    ra = pinflex.modes(pinflex.load(ROBOTS / robot_name), pose=pose, n=10)
+    rb = pinflex.modes(pinflex.load(d), pose=pose, n=10)
+    assert np.all(np.abs(rb.frequencies_hz / ra.frequencies_hz - 1)
+                  <= ra.error_estimate + rb.error_estimate + 1e-8)
 
 
 def test_fivebar_converges_under_refinement():
@@ -77,8 +84,9 @@ def test_fivebar_converges_under_refinement():
 
 def test_condensed_is_never_below_exact(robot_name):
     robot = pinflex.load(ROBOTS / robot_name)
-    ex = pinflex.modes(robot, n=10, formulation="exact").frequencies_hz
-    co = pinflex.modes(robot, n=10, formulation="condensed").frequencies_hz
+    # on the same (full) mesh: condensation is a Rayleigh-Ritz restriction of it
+    ex = pinflex.modes(robot, n=10, formulation="exact", reduce=False).frequencies_hz
+    co = pinflex.modes(robot, n=10, formulation="condensed", reduce=False).frequencies_hz
     assert np.all(co >= ex * (1 - 1e-9)), (co, ex)
 
 

@@ -134,7 +134,7 @@ def test_sparse_matches_dense(monkeypatch):
     kgs, mgs, _ = guyan(ks, ms, ends())
     assert np.allclose(kgs, kg, rtol=1e-10, atol=1e-10 * np.abs(kg).max())
     assert np.allclose(mgs, mg, rtol=1e-10, atol=1e-12)
-    monkeypatch.setattr(red, "_SPARSE_MIN", 10)  # force eigsh shift-invert
+    monkeypatch.setattr(red, "DENSE_MAX", 10)  # force eigsh shift-invert
     kc, mc, _ = craig_bampton(k, m, ends(), 6)
     kcs, mcs, _ = craig_bampton(ks, ms, ends(), 6)
     assert np.allclose(np.diag(kcs)[12:], np.diag(kc)[12:], rtol=1e-9)

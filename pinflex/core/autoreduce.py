@@ -222,8 +222,9 @@ def _predict(a: Assembly, omega2: FloatArray, shapes: FloatArray, ks: dict[str, 
              tolerance: float) -> dict[str, int]:
     """Modes per link for which the bound, with these mode shapes, is within tolerance.
 
-    Each link gets an equal share of the budget; a link never keeps fewer modes than
-    those of its fixed-interface spectrum below :data:`BAND` x the highest frequency.
+    Each link gets an equal share of the budget, spent on the sum over the requested
+    modes; a link never keeps fewer modes than those of its fixed-interface spectrum
+    below :data:`BAND` x the highest frequency.
     """
     theta = np.clip(omega2, 0.0, None)
     terms = _link_terms(a, shapes)
@@ -243,7 +244,9 @@ def _predict(a: Assembly, omega2: FloatArray, shapes: FloatArray, ks: dict[str, 
         gap = 1.0 - theta[None, :] / cuts[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
             d = np.where(gap > 0.0, theta[None, :] * np.clip(q, 0.0, None) / gap, np.inf)
-        fine = np.flatnonzero(d.max(axis=1)[k0:] <= share)
+        # Summed over the requested modes: the choice does not depend on which basis a
+        # solver returns for repeated frequencies (nor on the robot's placement).
+        fine = np.flatnonzero(d.sum(axis=1)[k0:] <= share)
         out[name] = min(kmax, k0 + int(fine[0]) if fine.size else kmax)
     return out
 

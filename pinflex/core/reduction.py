@@ -29,6 +29,7 @@ import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from pinflex.core.elements import beam
+from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError, InputFileError, ModelError
 
 __all__ = ["craig_bampton", "fine_beam", "guyan", "write_superelement"]
@@ -36,8 +37,6 @@ __all__ = ["craig_bampton", "fine_beam", "guyan", "write_superelement"]
 FloatArray = NDArray[np.float64]
 MatrixLike = Any  # dense array-like or scipy.sparse matrix/array
 
-# Interior sizes above which a sparse input is reduced with sparse factorisations.
-_SPARSE_MIN = 400
 
 
 def _as_matrix(a: MatrixLike) -> FloatArray | scipy.sparse.csc_matrix:
@@ -140,7 +139,7 @@ def guyan(
 
 def _fixed_interface_modes(kii: Any, mii: Any, n_modes: int) -> tuple[FloatArray, FloatArray]:
     size = kii.shape[0]
-    if scipy.sparse.issparse(kii) and size >= _SPARSE_MIN and n_modes < size - 1:
+    if scipy.sparse.issparse(kii) and size > DENSE_MAX and n_modes < size - 1:
         w, v = scipy.sparse.linalg.eigsh(
             scipy.sparse.csc_matrix(kii), k=n_modes, M=scipy.sparse.csc_matrix(mii), sigma=0.0,
             which="LM",
@@ -162,7 +161,8 @@ def craig_bampton(
 
     Fixed-interface modes are computed by ``scipy.linalg.eigh`` (``subset_by_index``) for
     dense or small interiors, and by ``scipy.sparse.linalg.eigsh`` in shift-invert mode
-    (``sigma=0``) for sparse interiors of 400 DOFs or more.
+    (``sigma=0``) for sparse interiors larger than
+    :data:`~pinflex.core.storage.DENSE_MAX`.
 
     Args:
         K: (n, n) symmetric stiffness, dense or scipy.sparse.

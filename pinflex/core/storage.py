@@ -17,8 +17,13 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-DENSE_MAX = 3000
-"""Largest matrix size (rows) handled dense."""
+DENSE_MAX = 400
+"""Largest matrix size (rows) handled dense.
+
+Measured (``benchmarks/bench_threshold.py``, the full-mesh Stewart platform, 10 modes,
+one BLAS thread, 2-core machine): dense eigh 10.7 ms vs sparse shift-invert 16.3 ms at
+294 DOFs, 65.5 vs 17.6 ms at 582 DOFs: the crossing is near 400.
+"""
 
 
 def dense(A: FloatArray | sp.spmatrix) -> FloatArray:

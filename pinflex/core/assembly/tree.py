@@ -137,8 +137,8 @@ class TreeBuilder:
             self.entry_rows[child] = offset_rows(b.nodes[self.entry_node[child]] - p, u)
 
     def tree(self) -> Tree:
-        """The tree map, dense-filled for small models, sparse above."""
-        if self.layout.n_raw * self.n_z <= 4_000_000:
+        """The tree map (sparse); filled through a dense array when that is small."""
+        if self.layout.n_raw * self.n_z <= 4_000_000:  # how to build it, not how to store it
             return Tree(sp.csr_matrix(self.dense_tree()), self.z_raw, self.z_scale, self.z_joint)
         return self._tree_sparse()
 

@@ -21,12 +21,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
-DENSE_MAX = 1500
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,11 @@ def solve(
         mechanisms: (N, r) basis of the null space of ``K`` (zero-stiffness motions).
         dense_max: largest N solved with dense LAPACK.
 
+    Both paths remove the known mechanisms by projection (the dense one exactly, the
+    sparse one from its Krylov subspace) and motions with neither stiffness nor mass.
+
     Raises:
-        AnalysisError: the model has no elastic mode, or a mass-less motion.
+        AnalysisError: the model has no elastic mode, or an indefinite stiffness.
     """
     N_dof = K.shape[0]
     mech = np.zeros((N_dof, 0)) if mechanisms is None else mechanisms
@@ -92,20 +95,66 @@ def solve(
             Md = basis.T @ Md @ basis
         n = min(n, Kd.shape[0])
         w, V = _dense(0.5 * (Kd + Kd.T), 0.5 * (Md + Md.T), n)
+        _check_definite(w)
         if basis is not None:
             V = basis @ V
         return Eigen(w, V * sc[:, None], r)
     n = min(n, N_dof - r)
     _, massless = _split_massless(M, mech) if r else (None, np.zeros((N_dof, 0)))
     if massless.shape[1]:
-        raise AnalysisError(
-            "a part with no mass can move freely (a mass-less mechanism): give it mass or "
-            "lock the joint"
-        )
+        # One behaviour on both paths: a motion with neither stiffness nor mass is
+        # removed from the problem (it has no frequency). The sparse factorisation cannot
+        # take it out, so this model is solved by the dense path; said so, not silent.
+        log.warning("a part with no mass can move freely (%d mass-less mechanism(s)): "
+                    "removed, and the %d-DOF model solved dense", massless.shape[1], N_dof)
+        return solve(K, M, n, mechanisms, dense_max=N_dof)
     w, V = _sparse(K, M, n + r)
-    if r and w[r - 1] > 1e-6 * abs(w[r]):
-        log.warning("the %d dropped zero-stiffness eigenvalue(s) are not zero (%.3g)", r, w[r - 1])
-    return Eigen(w[r:], V[:, r:], r)
+    if r:
+        w, V = _deflate(K, M, V, mech, n)
+    _check_definite(w)
+    return Eigen(w, V, r)
+
+
+def _deflate(K: sp.spmatrix, M: sp.spmatrix, V: FloatArray, mech: FloatArray, n: int
+             ) -> tuple[FloatArray, FloatArray]:
+    """The elastic pairs of a Krylov subspace: its part M-orthogonal to the mechanisms.
+
+    As the dense path, the known zero-stiffness motions are projected out (not the
+    lowest computed pairs dropped by position), then Rayleigh-Ritz on what is left.
+    """
+    Mm = M @ mech
+    G = mech.T @ Mm
+    W = V - mech @ np.linalg.solve(G, Mm.T @ V)  # M-orthogonal to every mechanism
+    Mw = W.T @ (M @ W)
+    mu, U = np.linalg.eigh(0.5 * (Mw + Mw.T))
+    keep = mu > 1e-10 * max(float(mu.max()), 1e-300)
+    B = W @ (U[:, keep] / np.sqrt(mu[keep]))  # M-orthonormal basis of the elastic part
+    Kb = B.T @ (K @ B)
+    w, Q = np.linalg.eigh(0.5 * (Kb + Kb.T))
+    k = min(n, w.size)
+    return w[:k], B @ Q[:, :k]
+
+
+def _check_definite(w: FloatArray) -> None:
+    """An eigenvalue below zero (beyond round-off) is an indefinite stiffness: refused.
+
+    It cannot come from beams, rigid bodies and joint springs >= 0; it comes from a
+    super-element file whose stiffness is not positive semi-definite (or numbers that
+    overflow). Round-off negatives are reported as 0 Hz with a warning, never silently.
+    """
+    if not w.size:
+        return
+    scale = max(float(np.abs(w).max()), 1e-300)
+    bad = np.flatnonzero(w < -1e-8 * scale)
+    if bad.size:
+        raise AnalysisError(
+            f"the stiffness matrix is indefinite: eigenvalue omega^2 = {w[bad[0]]:.6g} "
+            f"rad^2/s^2 < 0 (mode {bad[0] + 1}); check super-element stiffness files"
+        )
+    tiny = np.flatnonzero(w < 0.0)
+    if tiny.size:
+        log.warning("%d eigenvalue(s) slightly below zero (round-off, >= %.3g rad^2/s^2) "
+                    "reported as 0 Hz", tiny.size, float(w.min()))
 
 
 def _split_massless(M: sp.spmatrix | FloatArray, mech: FloatArray) -> tuple[FloatArray, FloatArray]:

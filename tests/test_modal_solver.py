@@ -1,0 +1,57 @@
+"""The modal solver's edge cases (issue 9): an indefinite stiffness is refused, the sparse
+path projects out the known mechanisms like the dense one, and a mass-less mechanism is
+handled the same way on both paths. Closed forms: diagonal K and M, eigenvalues K_ii/M_ii.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from pinflex.core.solvers.modal import solve
+from pinflex.errors import AnalysisError
+
+
+def _diag(k: list[float], m: list[float]) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    return sp.diags(np.array(k, dtype=float)).tocsr(), sp.diags(np.array(m, dtype=float)).tocsr()
+
+
+@pytest.mark.parametrize("dense_max", [10_000, 0])  # dense path, sparse path
+def test_indefinite_stiffness_is_an_error(dense_max: int) -> None:
+    """omega^2 = -1e-3 < 0 was reported as 0 Hz with no word (clipped)."""
+    K, M = _diag([-1e-3] + list(range(2, 40)), [1.0] * 39)
+    with pytest.raises(AnalysisError, match="indefinite"):
+        solve(K, M, 4, dense_max=dense_max)
+
+
+def test_sparse_path_projects_mechanisms_out() -> None:
+    """A mechanism given with the lowest computed pair not zero: the old sparse path
+    dropped the lowest pair by position (here the negative one) with only a warning."""
+    K, M = _diag([0.0, -1e-3] + list(range(2, 40)), [1.0] * 40)
+    mech = np.zeros((40, 1))
+    mech[0, 0] = 1.0
+    with pytest.raises(AnalysisError, match="indefinite"):
+        solve(K, M, 4, mechanisms=mech, dense_max=0)
+    # and on a sound model both paths agree with the closed form
+    K, M = _diag([0.0] + [float(i * i) for i in range(1, 40)], [2.0] * 40)
+    for dm in (10_000, 0):
+        e = solve(K, M, 5, mechanisms=mech, dense_max=dm)
+        np.testing.assert_allclose(e.omega2, [i * i / 2.0 for i in range(1, 6)], rtol=1e-10)
+        assert e.n_mechanisms == 1
+
+
+def test_massless_mechanism_same_on_both_paths(caplog: pytest.LogCaptureFixture) -> None:
+    """A motion with no stiffness and no mass: removed on both paths (was refused on the
+    sparse path only)."""
+    K, M = _diag([0.0, 0.0] + [float(i) for i in range(1, 40)], [0.0, 3.0] + [1.0] * 39)
+    mech = np.zeros((41, 2))
+    mech[0, 0] = mech[1, 1] = 1.0
+    dense = solve(K, M, 4, mechanisms=mech, dense_max=10_000)
+    with caplog.at_level(logging.WARNING, logger="pinflex.core.solvers.modal"):
+        sparse = solve(K, M, 4, mechanisms=mech, dense_max=0)
+    np.testing.assert_allclose(dense.omega2, [1.0, 2.0, 3.0, 4.0], rtol=1e-10)
+    np.testing.assert_allclose(sparse.omega2, dense.omega2, rtol=1e-10)
+    assert "mass-less" in caplog.text
