@@ -126,7 +126,7 @@ def main() -> None:
                 an.modes(p)
 
         t_pf = best(sweep, args.repeat) / len(ps)
-        t_os = best(lambda el=el: opensees(el), args.repeat)
+        t_os = best(lambda el=el, f=opensees: f(el), args.repeat)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose, OpenSees "
               f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.1f}x")
 
