@@ -54,7 +54,7 @@ SAFETY = 2.0
 START_MODES = 2
 """Fixed-interface modes per link of the first trial (the band then decides)."""
 
-CAP = 16
+CAP = 12
 """Fixed-interface modes per link assembled at first (more only if the bound needs them)."""
 
 
