@@ -193,7 +193,9 @@ def _bound(theta: FloatArray, lin: FloatArray, quad: FloatArray) -> FloatArray:
 
 
 def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
-                    kept: dict[str, int] | None = None) -> FloatArray:
+                    kept: dict[str, int] | None = None,
+                    terms: list[tuple[str, LinkReduction, FloatArray]] | None = None
+                    ) -> FloatArray:
     """Relative frequency error bound of each mode against the full mesh (see module).
 
     Args:
@@ -201,6 +203,7 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         omega2: (n,) eigenvalues [rad^2/s^2].
         shapes: (n_q, n) mass-normalised mode shapes.
         kept: fixed-interface modes each link's shapes use (default: all it has).
+        terms: each link's boundary motion, if already at hand (:func:`_link_terms`).
 
     Returns:
         (n,) bounds on ``(f - f_full) / f_full``; 0 for a structure with no reduced link.
@@ -209,7 +212,7 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
     theta = np.clip(omega2, 0.0, None)
     lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
     quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
-    for name, red, ul in _link_terms(a, shapes):
+    for name, red, ul in _link_terms(a, shapes) if terms is None else terms:
         k = red.omega2.size if kept is None else kept[name]
         q, cut = _forms(red, ul, k)
         lin += q
@@ -218,8 +221,8 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
     return _bound(theta, lin, quad)
 
 
-def _predict(a: Assembly, omega2: FloatArray, shapes: FloatArray, ks: dict[str, int],
-             tolerance: float) -> dict[str, int]:
+def _predict(terms: list[tuple[str, LinkReduction, FloatArray]], omega2: FloatArray,
+             ks: dict[str, int], tolerance: float) -> dict[str, int]:
     """Modes per link for which the bound, with these mode shapes, is within tolerance.
 
     Each link gets an equal share of the budget, spent on the sum over the requested
@@ -227,7 +230,6 @@ def _predict(a: Assembly, omega2: FloatArray, shapes: FloatArray, ks: dict[str, 
     below :data:`BAND` x the highest frequency.
     """
     theta = np.clip(omega2, 0.0, None)
-    terms = _link_terms(a, shapes)
     if not terms or not theta.size:
         return ks
     share = 0.5 * tolerance / len(terms)  # delta ~ 2 x the frequency error, SAFETY 2
@@ -290,10 +292,11 @@ def solve_auto(
         for _ in range(8):
             keep = _kept(a.n, first, kmax, ks)
             eig = _padded(eigen(a, keep), keep, a.n)
-            est = error_estimates(a, eig.omega2, eig.shapes, ks)
+            terms = _link_terms(a, eig.shapes)
+            est = error_estimates(a, eig.omega2, eig.shapes, ks, terms)
             if not est.size or float(est.max()) <= tolerance:
                 return a, eig, est
-            grow = _predict(a, eig.omega2, eig.shapes, ks, tolerance)
+            grow = _predict(terms, eig.omega2, ks, tolerance)
             if grow == ks:
                 grow = {name: min(kmax[name], k + max(1, k // 2)) for name, k in ks.items()}
             if grow == ks:
