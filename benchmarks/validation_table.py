@@ -66,11 +66,11 @@ def main() -> None:
         nb._solve(st, 6)[1].frequencies_hz, [1.723, 1.727, 7.413, 9.972, 18.155, 26.957],
         "OptiStruct OS-V:0410")
     for name, fn in (("fivebar", om.fivebar_frequencies), ("stewart", om.stewart_frequencies)):
-        ours = pinflex.modes(pinflex.load(name), n=10, elements=8).frequencies_hz
+        ours = pinflex.modes(pinflex.load(name), n=10, elements=8, reduce=False).frequencies_hz
         row(f"`{name}` mechanism, 10 modes", "8 Euler el./link", ours, fn(10, 8),
             "OpenSeesPy (independent model)")
         ex = pinflex.modes(pinflex.load(name), n=10, beam="continuous").frequencies_hz
-        conv = pinflex.modes(pinflex.load(name), n=10, elements=64).frequencies_hz
+        conv = pinflex.modes(pinflex.load(name), n=10, elements=64, reduce=False).frequencies_hz
         row(f"`{name}`, continuous members", "1 exact member/link", ex, conv,
             "pinflex, 64 el./link")
 
