@@ -79,7 +79,8 @@ class Beam:
             giving a finer mesh's displacements in ``axes`` from the link's coordinates.
         kind: ``"elements"``, ``"superelement"``, ``"reduced"`` or ``"continuous"``.
         sections: optional per-element sections (m - 1 of them, node i to i + 1) of a
-            tapered or stepped link; None: ``section`` everywhere.
+            tapered or stepped link; None: ``section`` everywhere. A reduced link keeps
+            those of the mesh it was reduced from (its matrices are ``local_K``).
         reduction: for a Craig-Bampton link, what its a-posteriori error estimate needs
             (:class:`LinkReduction`, :mod:`pinflex.core.autoreduce`), else None.
     """
@@ -283,7 +284,8 @@ class Structure:
                     f"link {b.name!r}: zero-length beam (its two attachment points coincide "
                     f"at {np.round(b.nodes[0], 6).tolist()} m); give its ends in flex.toml"
                 )
-            if b.sections is not None and len(b.sections) != b.nodes.shape[0] - 1:
+            if (b.sections is not None and b.local_K is None
+                    and len(b.sections) != b.nodes.shape[0] - 1):
                 raise ModelError(
                     f"beam {b.name!r}: {len(b.sections)} sections for "
                     f"{b.nodes.shape[0] - 1} elements"

@@ -408,7 +408,7 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k)
-    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
+    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced",
                    reduction=reduction_of(Kl, Ml, dofs, T))
 
@@ -427,7 +427,7 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int]) -> Beam:
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs)
-    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr, sections=None,
+    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
                    recovery=(stations, T), kind="reduced", reduction=red)
 
