@@ -48,7 +48,7 @@ class Assembly:
         formulation: ``"exact"`` or ``"condensed"``.
         layout: raw coordinate layout.
         K: (n, n) stiffness in generalised coordinates q: a dense ndarray for models of
-            up to :data:`~pinflex.core.storage.DENSE_MAX` tree coordinates, scipy.sparse
+            up to :data:`~pinflex.core.storage.DENSE_MAX` coordinates, scipy.sparse
             CSR above (use :func:`~pinflex.core.storage.dense` for an array either way).
         M: (n, n) mass (dense or sparse as ``K``).
         T: (n_raw, n) map raw = T q (dense for small models, sparse above, as ``K``).
@@ -151,7 +151,7 @@ def assemble(s: Structure, formulation: str = "exact") -> Assembly:
     C = np.vstack(eqs) if eqs else np.zeros((0, n_z))
     elim = eliminate(C, builder.z_scale)
     T: FloatArray | sp.csr_matrix
-    if n_z <= DENSE_MAX:
+    if elim.masters.size <= DENSE_MAX:  # K and M are n_q x n_q
         # Small models (a robot at one pose): dense T, K = sum of T_b^T K_b T_b.
         T = elim.apply(builder.dense_tree())
         K, M = project_blocks(s, layout, mats, T)

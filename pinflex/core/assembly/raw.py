@@ -27,18 +27,20 @@ def project_blocks(
     for b in s.beams:
         o = layout.beam_offset[b.name]
         Tb = T[o : o + b.size]
-        nz = np.flatnonzero(np.any(Tb != 0.0, axis=0))  # a link moves few coordinates
-        Tn = Tb[:, nz]
-        ix = np.ix_(nz, nz)
-        K[ix] += Tn.T @ mats[b.name].K @ Tn
-        M[ix] += Tn.T @ mats[b.name].M @ Tn
+        if b.n_internal:  # a reduced link moves few coordinates: project only those
+            nz = np.flatnonzero(np.any(Tb != 0.0, axis=0))
+            Tn = Tb[:, nz]
+            ix = np.ix_(nz, nz)
+            K[ix] += Tn.T @ mats[b.name].K @ Tn
+            M[ix] += Tn.T @ mats[b.name].M @ Tn
+        else:
+            K += Tb.T @ mats[b.name].K @ Tb
+            M += Tb.T @ mats[b.name].M @ Tb
     for r in s.rigid:
         if r.parts:
             o = layout.rigid_offset[r.name]
             Tb = T[o : o + 6]
-            nz = np.flatnonzero(np.any(Tb != 0.0, axis=0))
-            Tn = Tb[:, nz]
-            M[np.ix_(nz, nz)] += Tn.T @ sum(p.at(r.reference) for p in r.parts) @ Tn
+            M += Tb.T @ sum(p.at(r.reference) for p in r.parts) @ Tb
     for j in s.joints:
         if j.dof and np.any(j.stiffness > 0):
             o = layout.joint_offset[j.name]
