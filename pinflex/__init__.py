@@ -7,13 +7,14 @@ The pipeline is ``robot = load(dir)`` -> ``result = modes(robot, pose)``; see
 
 __version__ = "0.1.0"
 
-from pinflex.analysis import Analyzer, assemble_at, modes, stiffness
+from pinflex.analysis import Analyzer, assemble_at, modes, stiffness, stiffness_of
 from pinflex.errors import PinflexError
 from pinflex.maps.mapping import MapResult, map  # noqa: A004 - the name users expect
 from pinflex.maps.reader import read_map
 from pinflex.options import Options
 from pinflex.results import ModalResult
 from pinflex.robot.bundled import bundled_robots
+from pinflex.robot.from_pinocchio import from_pinocchio
 from pinflex.robot.pose import Target, solve_pose
 from pinflex.robot.robot import Robot, load
 
@@ -27,10 +28,12 @@ __all__ = [
     "Target",
     "assemble_at",
     "bundled_robots",
+    "from_pinocchio",
     "load",
     "map",
     "modes",
     "read_map",
     "solve_pose",
     "stiffness",
+    "stiffness_of",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -15,13 +16,20 @@ from pinflex._blas import one_blas_thread
 from pinflex.core.assembly import Assembly, assemble, dense
 from pinflex.core.autoreduce import error_estimates, solve_auto
 from pinflex.core.solvers.modal import Eigen, solve
-from pinflex.core.solvers.statics import Stiffness, frame_stiffness, principal
+from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
 from pinflex.core.structure import Attachment, Structure
-from pinflex.errors import ClosureError
+from pinflex.errors import ClosureError, ConfigError
 from pinflex.options import AUTO, JointStiffness, Options, check_count, make_options
 from pinflex.results import ModalResult
-from pinflex.robot.pose import Target, solve_pose
+from pinflex.robot.motion import (
+    REFERENCES,
+    FrameStiffness,
+    check_reference,
+    frame_index,
+    reference_map,
+)
+from pinflex.robot.pose import Pose, Target, pose_at, solve_pose
 from pinflex.robot.robot import Robot
 from pinflex.robot.structure import link_body, structure_at
 
@@ -111,6 +119,7 @@ def modes(
     reduce: int | bool | str | None = None,
     *,
     options: Options | None = None,
+    q: Any = None,
 ) -> ModalResult:
     """Natural frequencies and mode shapes of a robot at a pose.
 
@@ -130,16 +139,29 @@ def modes(
             with the modes the band needs, an error bound per mode in the result),
             ``False`` (the full mesh as given) or K (Craig-Bampton, K modes per link).
         options: the analysis options; the shortcuts above are applied on top.
+        q: (nq,) a Pinocchio configuration the caller already has (instead of ``pose``):
+            the loops are checked there, not solved again.
 
     Returns:
         The :class:`~pinflex.results.ModalResult`.
 
     Raises:
-        PinflexError: bad input, a loop that does not close, nothing elastic.
+        PinflexError: bad input, a loop that does not close (or is open at ``q``: a
+            ClosureError naming the closure and the gap), nothing elastic.
     """
     opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
                         lumped=lumped, stiffness=stiffness, reduce=reduce)
-    return _modes(robot, pose, n, opts)[0]
+    return _modes(robot, pose, n, opts, q=q)[0]
+
+
+def _pose(robot: Robot, pose: str | Mapping[str, float] | Target | None, q: Any,
+          q0: FloatArray | None = None) -> Pose:
+    """The pose of ``q`` (checked) or of ``pose`` (solved)."""
+    if q is None:
+        return solve_pose(robot, pose, q0=q0)
+    if pose is not None:
+        raise ConfigError("give either a pose or q, not both")
+    return pose_at(robot, q)
 
 
 def _modes(
@@ -148,10 +170,11 @@ def _modes(
     n: int | None,
     opts: Options,
     q0: FloatArray | None = None,
+    q: Any = None,
 ) -> tuple[ModalResult, Assembly]:
     n_modes = robot.flex.modes if n is None else check_count(n, "number of modes n", 1)
     with one_blas_thread():  # small dense LAPACK work: one thread is faster (see _blas)
-        p = solve_pose(robot, pose, q0=q0)
+        p = _pose(robot, pose, q, q0)
         a, eig, est = solve_structure(structure_at(robot, p.q, opts), n_modes, opts)
     res = ModalResult(
         robot=robot.name,
@@ -162,6 +185,7 @@ def _modes(
         shapes=eig.shapes,
         assembly=a,
         error_estimate=est,
+        robot_object=robot,
     )
     if log.isEnabledFor(logging.INFO):
         for i, m in enumerate(res.mechanisms):
@@ -203,8 +227,13 @@ class Analyzer:
         self._q: FloatArray | None = None
         self.warm_start = warm_start
 
-    def modes(self, pose: str | Mapping[str, float] | Target | None = None) -> ModalResult:
-        """Natural frequencies and modes at a pose (see :func:`modes`)."""
+    def modes(self, pose: str | Mapping[str, float] | Target | None = None, *,
+              q: Any = None) -> ModalResult:
+        """Natural frequencies and modes at a pose, or at a configuration ``q`` (:func:`modes`)."""
+        if q is not None:
+            res, _ = _modes(self.robot, pose, self.n, self.options, q=q)
+            self._q = res.q
+            return res
         try:
             q0 = self._q if self.warm_start else None
             res, _ = _modes(self.robot, pose, self.n, self.options, q0=q0)
@@ -215,15 +244,17 @@ class Analyzer:
         self._q = res.q
         return res
 
-    def stiffness(self, frame: str, pose: str | Mapping[str, float] | Target | None = None
-                  ) -> Stiffness:
-        """Cartesian stiffness of a frame at a pose with this Analyzer's options."""
-        return stiffness(self.robot, frame, pose, options=self.options)
+    def stiffness(self, frame: str | int,
+                  pose: str | Mapping[str, float] | Target | None = None, *,
+                  q: Any = None, reference: Any = pin.LOCAL) -> FrameStiffness:
+        """Cartesian stiffness of a frame at a pose (or ``q``) with this Analyzer's options."""
+        return stiffness(self.robot, frame, pose, options=self.options, q=q,
+                         reference=reference)
 
 
 def stiffness(
     robot: Robot,
-    frame: str,
+    frame: str | int,
     pose: str | Mapping[str, float] | Target | None = None,
     formulation: str | None = None,
     beam: str | None = None,
@@ -233,7 +264,9 @@ def stiffness(
     lumped: bool | None = None,
     reduce: int | bool | str | None = None,
     options: Options | None = None,
-) -> Stiffness:
+    q: Any = None,
+    reference: Any = pin.LOCAL,
+) -> FrameStiffness:
     """Cartesian stiffness of a frame (the platform, the tool) at a pose.
 
     Static condensation of the assembled stiffness onto the frame's six displacements,
@@ -241,7 +274,7 @@ def stiffness(
 
     Args:
         robot: from :func:`pinflex.load`.
-        frame: a Pinocchio frame name (link, joint or fixed-joint frame).
+        frame: a Pinocchio frame name (link, joint or fixed-joint frame) or id.
         pose: as in :func:`modes`.
         formulation: shortcut for ``Options.formulation``, as in :func:`modes`.
         beam: shortcut for ``Options.beam``.
@@ -250,47 +283,71 @@ def stiffness(
         lumped: shortcut for ``Options.lumped``.
         reduce: shortcut for ``Options.reduce``.
         options: the analysis options; the shortcuts are applied on top.
+        q: (nq,) a configuration the caller has (instead of ``pose``): loops checked there.
+        reference: ``pin.LOCAL`` (frame axes at its origin, the default),
+            ``pin.LOCAL_WORLD_ALIGNED`` (world axes at its origin) or ``pin.WORLD``
+            (the spatial motion at the world origin), as Pinocchio defines them.
 
     Returns:
-        :class:`~pinflex.core.solvers.statics.Stiffness`, in the frame's axes at its origin,
-        DOF order [x y z rx ry rz], units [N/m, N/rad; N m/m, N m/rad].
+        :class:`~pinflex.robot.motion.FrameStiffness` (a
+        :class:`~pinflex.core.solvers.statics.Stiffness`) in ``reference``, DOF order
+        [x y z rx ry rz], units [N/m, N/rad; N m/m, N m/rad].
     """
     opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
                         lumped=lumped, stiffness=stiffness, reduce=reduce)
-    fid = robot.frame_id(frame, "stiffness frame")
+    fid, name = frame_index(robot, frame, "stiffness frame")
+    check_reference(reference)
     if opts.reduce == AUTO:
         # A static answer: Guyan condensation onto the attachment nodes is exact for it,
         # unless the frame sits inside a flexible link (then the full mesh).
-        on_link = robot.frame_link[frame] in {k for k, v in robot.flex.links.items()
-                                              if not v.rigid}
+        on_link = robot.frame_link[name] in {k for k, v in robot.flex.links.items()
+                                             if not v.rigid}
         opts = replace(opts, reduce=False if on_link else 0)
     with one_blas_thread():
-        p = solve_pose(robot, pose)
+        p = _pose(robot, pose, q)
         a = _assemble(robot, p.q, opts)
-        return _stiffness_at(robot, a, p.q, fid, frame, p.name)
+        return _stiffness_at(robot, a, p.q, fid, name, p.name, reference)
 
 
-def stiffness_of(robot: Robot, result: ModalResult, frame: str) -> Stiffness:
+def stiffness_of(result_or_robot: Any, frame_or_result: Any, frame: str | int | None = None,
+                 *, reference: Any = pin.LOCAL) -> FrameStiffness:
     """Cartesian stiffness of a frame from a modal analysis already done (its pose and model).
 
+    ``stiffness_of(result, frame)``; the older ``stiffness_of(robot, result, frame)`` works
+    too.
+
     Args:
-        robot: the robot the result is of.
-        result: from :func:`modes` or :meth:`Analyzer.modes`.
-        frame: a Pinocchio frame name.
+        result_or_robot: the result (from :func:`modes` or :meth:`Analyzer.modes`), or
+            the robot it is of (older form).
+        frame_or_result: the frame (name or id), or the result (older form).
+        frame: the frame, in the older form.
+        reference: as in :func:`stiffness`.
     """
-    fid = robot.frame_id(frame, "stiffness frame")
+    if isinstance(result_or_robot, ModalResult):
+        result, fr = result_or_robot, frame_or_result
+        robot = result.robot_object
+        if robot is None:
+            raise ConfigError("stiffness_of: this result keeps no robot (it was unpickled): "
+                              "use stiffness_of(robot, result, frame)")
+    else:
+        robot, result, fr = result_or_robot, frame_or_result, frame
+    fid, name = frame_index(robot, fr, "stiffness frame")
+    check_reference(reference)
     with one_blas_thread():
-        return _stiffness_at(robot, result.assembly, result.q, fid, frame, result.pose)
+        return _stiffness_at(robot, result.assembly, result.q, fid, name, result.pose,
+                             reference)
 
 
 def _stiffness_at(robot: Robot, a: Assembly, q: FloatArray, fid: int, frame: str,
-                  pose_name: str) -> Stiffness:
+                  pose_name: str, reference: Any = pin.LOCAL) -> FrameStiffness:
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     M = data.oMf[fid]
     body = structure_body(robot, robot.frame_link[frame], a)
-    Kc, Cc, V = frame_stiffness(a, Attachment(body, M.translation.copy()), M.rotation)
-    return Stiffness(frame, pose_name, q, Kc, Cc, V, principal(Cc[:3, :3]), principal(Cc[3:, 3:]))
+    X = None if reference == pin.LOCAL else reference_map(M, reference)
+    Kc, Cc, V = frame_stiffness(a, Attachment(body, M.translation.copy()), M.rotation, X)
+    return FrameStiffness(frame, pose_name, q, Kc, Cc, V, principal(Cc[:3, :3]),
+                          principal(Cc[3:, 3:]), REFERENCES[reference])
 
 
 def structure_body(robot: Robot, link: str, a: Assembly) -> str:

@@ -67,6 +67,9 @@ class ModalResult:
         error_estimate: (n,) bound on each frequency's relative error against the full
             mesh as given, from the reduction (0 for the full mesh; see
             :mod:`pinflex.core.autoreduce`).
+        robot_object: the :class:`~pinflex.robot.robot.Robot` analysed (drawing and
+            Pinocchio-frame results use it); not compared, not pickled (None after
+            unpickling), not in the JSON, which names the robot by ``robot``.
     """
 
     robot: str
@@ -77,6 +80,7 @@ class ModalResult:
     shapes: FloatArray
     assembly: Assembly = field(repr=False)
     error_estimate: FloatArray | None = None
+    robot_object: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.error_estimate is None:
@@ -86,6 +90,53 @@ class ModalResult:
     def _estimate(self) -> FloatArray:
         return np.zeros(self.frequencies_hz.size) if self.error_estimate is None \
             else self.error_estimate
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.pop("robot_object", None)
+        return state
+
+    def frame_motion(self, frame: str | int, mode: int, reference: Any = None) -> Any:
+        """The motion of a Pinocchio frame in a mode, as a ``pin.Motion``.
+
+        Args:
+            frame: a Pinocchio frame name or id; a frame on a flexible link moves with
+                the beam at its point.
+            mode: mode number, 1-based; the shape is mass-normalised
+                (``phi^T M phi = 1``), so the motion is [m, rad] per sqrt(kg m^2).
+            reference: ``pin.LOCAL`` (default: frame axes at its origin),
+                ``pin.LOCAL_WORLD_ALIGNED`` (world axes at its origin) or ``pin.WORLD``
+                (spatial motion at the world origin), as Pinocchio defines them.
+
+        Returns:
+            ``pin.Motion`` (linear, angular).
+        """
+        import pinocchio as pin
+
+        from pinflex.robot.motion import frame_rows
+
+        rows, _, _ = frame_rows(self._robot("frame_motion"), self.assembly, self.q, frame,
+                                pin.LOCAL if reference is None else reference)
+        v = rows @ self.shapes[:, self._col(mode)]
+        return pin.Motion(np.ascontiguousarray(v[:3]), np.ascontiguousarray(v[3:]))
+
+    def dq(self, mode: int) -> FloatArray:
+        """The mode as a Pinocchio joint-velocity-space vector (nv,), 1-based ``mode``.
+
+        The passive joint coordinates of the exact formulation, in Pinocchio's own
+        coordinates of each joint (its Jacobian columns); 0 on locked actuators.
+        """
+        from pinflex.robot.motion import joint_space
+
+        return joint_space(self._robot("dq"), self.assembly, self.q, self.raw(mode))
+
+    def _robot(self, what: str) -> Any:
+        if self.robot_object is None:
+            from pinflex.errors import ConfigError
+
+            raise ConfigError(f"{what}: this result keeps no robot (it was unpickled); "
+                              f"analyse again with pinflex.modes")
+        return self.robot_object
 
     @property
     def n_mechanisms(self) -> int:

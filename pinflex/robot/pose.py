@@ -273,3 +273,42 @@ def _size(robot: Robot, data: pin.Data, q: FloatArray) -> float:
     pin.updateFramePlacements(robot.model, data)
     pts = np.array([f.translation for f in data.oMf])
     return float(np.linalg.norm(pts.max(0) - pts.min(0)))
+
+
+def pose_at(robot: Robot, q: FloatArray, name: str = "q") -> Pose:
+    """The pose of a configuration the caller already has: loops checked, not solved.
+
+    Args:
+        robot: the robot.
+        q: (nq,) Pinocchio configuration.
+        name: the pose name the result reports.
+
+    Raises:
+        ConfigError: ``q`` is not an (nq,) vector of finite numbers.
+        ClosureError: a loop is open at ``q``: names the closure and the gap [m, rad].
+    """
+    model = robot.model
+    qa = np.asarray(q, dtype=float).reshape(-1) if np.ndim(q) else np.zeros(0)
+    if qa.shape != (model.nq,) or not np.all(np.isfinite(qa)):
+        raise ConfigError(f"q: expected {model.nq} finite joint coordinates (model.nq) for "
+                          f"{robot.name}, got shape {np.shape(q)}")
+    data = model.createData()
+    scale = cast("float | None", robot.cache.get("size"))
+    if scale is None:
+        scale = max(_size(robot, data, pin.neutral(model)), 1e-3)
+        robot.cache["size"] = scale
+    _, _, gaps = residual(robot, data, qa, with_jac=False)
+    worst = max(gaps, key=lambda g: max(g[1], g[2]), default=("", 0.0, 0.0))
+    gap = max(worst[1], worst[2])
+    if gap > GAP_TOL * max(1.0, scale):
+        raise ClosureError(
+            f"{robot.closures.source}: closure {worst[0]} is open at the given q: gap "
+            f"{worst[1]:.3g} m, {worst[2]:.3g} rad (close the loops first, e.g. with "
+            f"pinflex.solve_pose)"
+        )
+    vals = {}
+    for jn in robot.actuated:
+        j = model.joints[robot.joint_id(jn)]
+        vals[jn] = (float(np.arctan2(qa[j.idx_q + 1], qa[j.idx_q])) if j.nq == 2 and j.nv == 1
+                    else float(qa[j.idx_q]))
+    return Pose(name, qa.copy(), vals, gap)

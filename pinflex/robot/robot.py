@@ -39,6 +39,9 @@ class Robot:
         frame_ids: cache of frame indices by name (filled on use).
         cache: pose-independent results (topology, link-local beams), filled on use,
             keyed by value and bounded (:class:`~pinflex.core.cache.BoundedCache`).
+        visual_model: the Pinocchio visual GeometryModel when the robot was built from
+            Pinocchio objects (:func:`pinflex.from_pinocchio`), else None.
+        collision_model: the matching collision GeometryModel, or None.
     """
 
     name: str
@@ -50,6 +53,8 @@ class Robot:
     package_dir: Path | None
     frame_ids: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     cache: BoundedCache = field(default_factory=BoundedCache, repr=False, compare=False)
+    visual_model: Any = field(default=None, repr=False, compare=False)
+    collision_model: Any = field(default=None, repr=False, compare=False)
 
     @property
     def actuated(self) -> tuple[str, ...]:
@@ -104,7 +109,7 @@ def _resolve(
 
 
 def load(
-    path: str | Path,
+    path: str | Path | Any,
     closures: str | Path | None = None,
     flex: str | Path | dict[str, Any] | None = None,
     package_dir: str | Path | Sequence[str | Path] | None = None,
@@ -112,8 +117,12 @@ def load(
     """Load a robot package.
 
     Args:
-        path: a robot directory (robot.urdf, robot.yaml, flex.toml), a URDF file, or the
-            name of a bundled robot (see :func:`pinflex.bundled_robots`).
+        path: a robot directory (robot.urdf, robot.yaml, flex.toml; or robot.xml and
+            flex.toml for MJCF), a URDF or MJCF (``.xml``) file, the name of a bundled
+            robot (see :func:`pinflex.bundled_robots`), or, with ``pinflex[robots]``
+            installed, the name of an example-robot-data robot (``"ur5"``; a bundled
+            name wins). A ``pin.Model`` or ``RobotWrapper`` goes to
+            :func:`pinflex.from_pinocchio` (no closures).
         closures: robot.yaml path (default: the one in the directory, if any).
         flex: flex.toml path or an equivalent dict (default: the one in the directory).
         package_dir: package directories (one or several) meshes may also be read from,
@@ -127,11 +136,26 @@ def load(
     """
     from pinflex.robot.bundled import find_bundled
 
+    if not isinstance(path, (str, Path)):
+        from pinflex.robot.from_pinocchio import from_pinocchio
+
+        return from_pinocchio(path, (), flex=flex)
     p = Path(path)
     if not (p / "robot.urdf").is_file() and not p.is_file():
         b = find_bundled(str(path))  # a bundled robot's name (unless a package is here)
         if b is not None:
             p = b
+    from pinflex.robot.from_mjcf import is_mjcf, load_mjcf
+
+    if is_mjcf(p):
+        if closures is not None:
+            raise ConfigError(f"{p}: an MJCF robot's closures are its <equality> elements; "
+                              f"do not give a robot.yaml")
+        return load_mjcf(p, Path(flex) if isinstance(flex, (str, Path)) else flex)
+    if not p.exists() and not p.suffix and "/" not in str(path) and "\\" not in str(path):
+        from pinflex.robot.from_pinocchio import load_example_robot
+
+        return load_example_robot(str(path), flex)
     urdf_path, cl_path, flex_src, name, pkg = _resolve(
         p,
         Path(closures) if closures else None,
@@ -144,8 +168,30 @@ def load(
     model = build_model(urdf_path)
     if cl.replace:
         model = _replace_joints(model, cl.replace, cl.source)
+    return build_robot(name, info, model, cl, fx, pkg)
+
+
+def build_robot(name: str, info: UrdfInfo, model: pin.Model, closures: Closures,
+                flex: FlexConfig, package_dir: Path | None, visual_model: Any = None,
+                collision_model: Any = None) -> Robot:
+    """The one construction of a :class:`Robot` (URDF, MJCF and Pinocchio objects alike).
+
+    Args:
+        name: robot name.
+        info: the per-link facts (from the URDF file, or recovered from the model).
+        model: the Pinocchio model; every closure frame is one of its frames.
+        closures: loop closures (pairs of frame names) and actuated joints.
+        flex: the flex configuration.
+        package_dir: directory of the files (for meshes), or None.
+        visual_model: Pinocchio visual GeometryModel, or None.
+        collision_model: Pinocchio collision GeometryModel, or None.
+
+    Raises:
+        ConfigError, ModelError: a name of the closures or of flex that is not in the model.
+    """
     frame_link = _frame_links(model, info)
-    robot = Robot(name, info, model, cl, fx, frame_link, pkg)
+    robot = Robot(name, info, model, closures, flex, frame_link, package_dir,
+                  visual_model=visual_model, collision_model=collision_model)
     _check_names(robot)
     return robot
 

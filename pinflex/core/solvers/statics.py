@@ -76,7 +76,7 @@ class Stiffness:
 
 
 def frame_stiffness(
-    a: Assembly, att: Attachment, R: FloatArray
+    a: Assembly, att: Attachment, R: FloatArray, X: FloatArray | None = None
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Stiffness, compliance and free directions of a point of a body, in axes ``R``.
 
@@ -84,13 +84,15 @@ def frame_stiffness(
         a: the assembly (K and the generalised coordinates).
         att: the frame's origin on its body.
         R: (3, 3) the frame's axes in world coordinates (columns).
+        X: optional (6, 6) map from the point's displacements (world axes) to the
+            coordinates wanted instead of frame axes (e.g. a motion at another point).
 
     Returns:
         stiffness (6, 6), compliance (6, 6) and free directions (6, r), in frame axes.
     """
     R6 = np.zeros((6, 6))
     R6[:3, :3] = R6[3:, 3:] = R
-    P = R6.T @ a.attachment_rows(att)  # (6, n): q -> frame displacements, frame axes
+    P = (R6.T if X is None else X) @ a.attachment_rows(att)  # (6, n): q -> frame coords
     K = dense(a.K)
     N = a.mechanisms
     V = np.zeros((6, 0))
