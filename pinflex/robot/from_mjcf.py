@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pinflex.errors import ConfigError, InputFileError, ModelError
+from pinflex.errors import ConfigError, InputFileError
 from pinflex.io.mjcf import MjcfInfo, read_mjcf
 from pinflex.io.package import Closures, read_flex
 from pinflex.robot.from_pinocchio import _complete_frames, add_anchor_frame, model_facts
@@ -75,7 +75,11 @@ def _geometry(model: pin.Model, xml: Path, kind: Any) -> Any:
 
 
 def _place_top_bodies(model: pin.Model, info: MjcfInfo) -> None:
-    """Put back the placement of top-level bodies that Pinocchio's parser ignores."""
+    """Put back the placement of jointless top-level bodies, which Pinocchio 4.1 ignores.
+
+    (A top-level body with a joint keeps its placement: it is the joint's. The geometry,
+    built afterwards from the model's frames, follows.)
+    """
     for bname, H in info.top_bodies.items():
         if np.allclose(H, np.eye(4), atol=0.0, rtol=0.0):
             continue
@@ -83,11 +87,9 @@ def _place_top_bodies(model: pin.Model, info: MjcfInfo) -> None:
             continue
         fid = model.getFrameId(bname, FT.BODY)
         if model.frames[fid].parentJoint != 0:
-            raise ModelError(
-                f"{info.path.name}: top-level body {bname!r} has a joint and a placement, "
-                f"which Pinocchio's MJCF parser ignores: wrap the robot in a root body "
-                f"without joints that carries the placement"
-            )
+            continue
+        log.info("%s: top-level body %r placed as the file says (Pinocchio's parser drops it)",
+                 info.path.name, bname)
         P = pin.SE3(H[:3, :3], H[:3, 3])
         sub = _subtree(model, fid)
         for f in sorted(sub):
@@ -115,8 +117,8 @@ def _subtree(model: pin.Model, fid: int) -> set[int]:
 
 def _closure_frames(model: pin.Model, info: MjcfInfo) -> list[tuple[str, str, str]]:
     data = model.createData()
-    q0 = model.referenceConfigurations["qpos0"] if "qpos0" in _ref_names(model) \
-        else pin.neutral(model)
+    refs = model.referenceConfigurations
+    q0 = np.array(refs["qpos0"]) if "qpos0" in refs else pin.neutral(model)
     pin.framesForwardKinematics(model, data, q0)
     pairs = []
     for k, e in enumerate(info.equalities):
@@ -140,10 +142,6 @@ def _closure_frames(model: pin.Model, info: MjcfInfo) -> list[tuple[str, str, st
         n2 = add_anchor_frame(model, f"{label}_2", f2, int(B2.parentJoint), pA_2)
         pairs.append((n1, n2, e.kind))
     return pairs
-
-
-def _ref_names(model: pin.Model) -> list[str]:
-    return [k for k, _ in model.referenceConfigurations]
 
 
 def _body_frame(model: pin.Model, body: str, where: str) -> int:
