@@ -14,7 +14,6 @@ from __future__ import annotations
 import pickle
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ import yaml
 import pinflex
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.mjcf import read_mjcf
+from pinflex.io.package import tomllib
 from pinflex.robot.pose import solve_pose
 
 REPO = Path(__file__).resolve().parents[1]
@@ -102,7 +102,7 @@ def test_link_inertias_recovered_from_the_model():
         np.testing.assert_allclose(li.inertia, ref[ln].inertia, atol=1e-15)
 
 
-def test_closure_on_a_flexible_link_acts_at_its_anchor_point():
+def test_closure_on_a_flexible_link_acts_at_its_anchor_point(tmp_path):
     """A ball constraint anchored at distal_1's far end (joint elbow_1 + 0.35 m) acts at the
     beam's end node: the same as the MJCF connect at anchor 0.35 m in distal_1's frame."""
     model = pin.buildModelFromUrdf(str(ROBOTS / "fivebar" / "robot.urdf"))
@@ -117,7 +117,7 @@ def test_closure_on_a_flexible_link_acts_at_its_anchor_point():
     xml = (MJCF / "robot.xml").read_text().replace(
         '<weld name="tipweld" body1="dummy" body2="tool"/>',
         '<connect name="tipball" body1="distal_1" body2="tool" anchor="0.35 0 0"/>')
-    tmp = Path(pytest.importorskip("tempfile").mkdtemp()) / "robot.xml"
+    tmp = tmp_path / "robot.xml"
     tmp.write_text(xml)
     mj = pinflex.load(tmp, flex=MJCF / "flex.toml")
     r1, r2 = pinflex.modes(robot, n=12), pinflex.modes(mj, n=12)
@@ -156,12 +156,12 @@ def test_mjcf_weld_sits_where_the_file_puts_it():
                                    tool.translation, atol=1e-12)
 
 
-def test_mjcf_top_level_body_placement_is_kept():
+def test_mjcf_top_level_body_placement_is_kept(tmp_path):
     """Pinocchio 4.1 drops a jointless top-level body's pos/euler; pinflex puts it back."""
     xml = (MJCF / "robot.xml").read_text().replace(
         '<body name="ground" pos="0 0 0">',
         '<body name="ground" pos="0.1 -0.2 0.5" euler="0.3 0.2 -0.4">')
-    tmp = Path(pytest.importorskip("tempfile").mkdtemp()) / "moved.xml"
+    tmp = tmp_path / "moved.xml"
     tmp.write_text(xml)
     moved = pinflex.load(tmp, flex=MJCF / "flex.toml")
     H = read_mjcf(tmp).top_bodies["ground"]
