@@ -154,6 +154,13 @@ def test_mjcf_weld_sits_where_the_file_puts_it():
     for n in (a, b):
         np.testing.assert_allclose(d.oMf[mj.model.getFrameId(n)].translation,
                                    tool.translation, atol=1e-12)
+    # Pinocchio's own weld (at elbow_2's origin) is another robot: 34.4 Hz instead of the
+    # file's 44.2 Hz (measured), which is why pinflex reads the equality itself.
+    other = pinflex.from_pinocchio(model, frame_cons, flex=MJCF / "flex.toml",
+                                   actuated=["mot1", "mot2"])
+    f_pin = pinflex.modes(other, n=1).frequencies_hz[0]
+    f_file = pinflex.modes(mj, n=1).frequencies_hz[0]
+    assert abs(f_pin / f_file - 1) > 0.1
 
 
 def test_mjcf_top_level_body_placement_is_kept(tmp_path):
@@ -347,3 +354,34 @@ def test_example_robot_data_by_name(monkeypatch):
 def test_unknown_robot_name():
     with pytest.raises(pinflex.PinflexError, match="no such robot"):
         pinflex.load("no_such_robot_xyz")
+
+
+def test_model_built_in_code_cantilever_with_tip_mass():
+    """A pin.Model built with addJoint/appendBodyToJoint only (no frames): a clamped steel
+    rod (actuator locked) with a 2 kg point mass fixed at its tip (joint locked).
+    Reference: the Euler-Bernoulli cantilever with a tip mass M (Blevins, Formulas for
+    natural frequency and mode shape, table 8-1):
+    1 + cos(l) cosh(l) + (M / (rho A L)) l (cos(l) sinh(l) - sin(l) cosh(l)) = 0,
+    omega = l^2 sqrt(E I / (rho A L^4))."""
+    from scipy.optimize import brentq
+
+    L, M, r, E, rho = 0.5, 2.0, 0.01, 210e9, 7800.0
+    model = pin.Model()
+    j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "mot")
+    model.appendBodyToJoint(j1, pin.Inertia(1.0, np.array([L / 2, 0, 0]), np.eye(3) * 1e-3),
+                            pin.SE3.Identity())
+    j2 = model.addJoint(j1, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([L, 0, 0])), "tip")
+    model.appendBodyToJoint(j2, pin.Inertia(M, np.zeros(3), np.zeros((3, 3))),
+                            pin.SE3.Identity())
+    flex = {"materials": {"steel": {"E": E, "nu": 0.3, "rho": rho}},
+            "defaults": {"material": "steel", "elements": 16},
+            "links": {"mot": {"section": {"shape": "circle", "radius": r}}}}
+    robot = pinflex.from_pinocchio(model, [], flex=flex, actuated=["mot"])
+    assert robot.urdf.links["tip"].mass == M and robot.urdf.joints["tip"].parent == "mot"
+    res = pinflex.modes(robot, n=2, stiffness={"tip": "locked"})
+    A, I = np.pi * r**2, np.pi * r**4 / 4
+    mu = M / (rho * A * L)
+    lam = brentq(lambda x: 1 + np.cos(x) * np.cosh(x)
+                 + mu * x * (np.cos(x) * np.sinh(x) - np.sin(x) * np.cosh(x)), 0.5, 1.8)
+    f_ref = lam**2 * np.sqrt(E * I / (rho * A * L**4)) / (2 * np.pi)
+    np.testing.assert_allclose(res.frequencies_hz, [f_ref, f_ref], rtol=1e-5)

@@ -70,6 +70,9 @@ def from_pinocchio(
             tuples of frame names. Each acts at its anchor point (joint + placement) on
             each side; the side's link is the body of that joint whose frame is at the
             anchor point (the deepest link fixed there), else the joint's own link.
+            (The weld constraints Pinocchio's MJCF parser returns are anchored at the
+            joint origins of the two bodies, not where MuJoCo puts them: load an MJCF
+            file with :func:`pinflex.load`, which reads the ``<equality>`` itself.)
         flex: a flex.toml path or the dict ``tomllib`` gives for one; link names are
             Pinocchio BODY frame names. None: every link rigid.
         actuated: actuated joints (names or ids), locked unless flex gives a stiffness;
