@@ -101,7 +101,8 @@ class ModalResult:
 
         Args:
             frame: a Pinocchio frame name or id; a frame on a flexible link moves with
-                the beam at its point.
+                the beam node at its point (every joint and closure frame is a node; a
+                frame between nodes follows the nearest node through a rigid offset).
             mode: mode number, 1-based; the shape is mass-normalised
                 (``phi^T M phi = 1``), so the motion is [m, rad] per sqrt(kg m^2).
             reference: ``pin.LOCAL`` (default: frame axes at its origin),

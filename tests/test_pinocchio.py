@@ -385,3 +385,16 @@ def test_model_built_in_code_cantilever_with_tip_mass():
                  + mu * x * (np.cos(x) * np.sinh(x) - np.sin(x) * np.cosh(x)), 0.5, 1.8)
     f_ref = lam**2 * np.sqrt(E * I / (rho * A * L**4)) / (2 * np.pi)
     np.testing.assert_allclose(res.frequencies_hz, [f_ref, f_ref], rtol=1e-5)
+
+
+def test_load_urdf_with_constraint_list():
+    """load(urdf, closures=[...]) and load(pin.Model, closures=[...])."""
+    d = ROBOTS / "fivebar"
+    model, cons, flex, _ = pinocchio_objects("fivebar")
+    ref = pinflex.modes(pinflex.load("fivebar")).frequencies_hz
+    for robot in (pinflex.load(d / "robot.urdf", closures=[("dummy", "tool", "6d")],
+                               flex=d / "flex.toml"),
+                  pinflex.load(d / "robot.urdf", closures=cons, flex=flex),
+                  pinflex.load(model, closures=cons, flex=flex)):
+        assert robot.actuated == ("mot1", "mot2")  # flex's [actuators]
+        np.testing.assert_allclose(pinflex.modes(robot).frequencies_hz, ref, rtol=1e-10)

@@ -101,7 +101,7 @@ def from_pinocchio(
     rname = name or model.name or "robot"
     _complete_frames(model)
     fx = read_flex(Path(flex) if isinstance(flex, (str, Path)) else flex)
-    pairs = tuple(_closure_pairs(model, list(constraints), rname))
+    pairs = tuple(closure_pairs(model, list(constraints), rname))
     if actuated is None:
         act = tuple(fx.actuators)
     else:
@@ -302,8 +302,18 @@ def add_anchor_frame(model: pin.Model, name: str, link_frame: int, jid: int,
     return name
 
 
-def _closure_pairs(model: pin.Model, constraints: list[Constraint], rname: str
-                   ) -> list[tuple[str, str, str]]:
+def closure_pairs(model: pin.Model, constraints: list[Constraint], rname: str
+                  ) -> list[tuple[str, str, str]]:
+    """Closure frame pairs of constraints; adds an operational frame per anchor to ``model``.
+
+    Args:
+        model: the model (modified: anchor frames are added).
+        constraints: as :func:`from_pinocchio` takes them.
+        rname: robot name (messages).
+
+    Returns:
+        (frame_a, frame_b, "6d" or "3d") per constraint.
+    """
     pairs = []
     for i, c in enumerate(constraints):
         where = f"{rname}: constraints[{i}]"

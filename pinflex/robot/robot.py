@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -110,7 +110,7 @@ def _resolve(
 
 def load(
     path: str | Path | Any,
-    closures: str | Path | None = None,
+    closures: str | Path | Sequence[Any] | None = None,
     flex: str | Path | dict[str, Any] | None = None,
     package_dir: str | Path | Sequence[str | Path] | None = None,
 ) -> Robot:
@@ -122,8 +122,11 @@ def load(
             robot (see :func:`pinflex.bundled_robots`), or, with ``pinflex[robots]``
             installed, the name of an example-robot-data robot (``"ur5"``; a bundled
             name wins). A ``pin.Model`` or ``RobotWrapper`` goes to
-            :func:`pinflex.from_pinocchio` (no closures).
-        closures: robot.yaml path (default: the one in the directory, if any).
+            :func:`pinflex.from_pinocchio`.
+        closures: robot.yaml path (default: the one in the directory, if any), or a list
+            of loop constraints as :func:`pinflex.from_pinocchio` takes them
+            (``pin.RigidConstraintModel``, ..., or ``(frame_a, frame_b, "6d"|"3d")``) on the
+            URDF's model; the actuated joints are then flex's ``[actuators]``.
         flex: flex.toml path or an equivalent dict (default: the one in the directory).
         package_dir: package directories (one or several) meshes may also be read from,
             besides the robot's own directory and ``ROS_PACKAGE_PATH``.
@@ -136,10 +139,11 @@ def load(
     """
     from pinflex.robot.bundled import find_bundled
 
+    given = None if closures is None or isinstance(closures, (str, Path)) else list(closures)
     if not isinstance(path, (str, Path)):
         from pinflex.robot.from_pinocchio import from_pinocchio
 
-        return from_pinocchio(path, (), flex=flex)
+        return from_pinocchio(path, given or (), flex=flex)
     p = Path(path)
     if not (p / "robot.urdf").is_file() and not p.is_file():
         b = find_bundled(str(path))  # a bundled robot's name (unless a package is here)
@@ -158,16 +162,21 @@ def load(
         return load_example_robot(str(path), flex)
     urdf_path, cl_path, flex_src, name, pkg = _resolve(
         p,
-        Path(closures) if closures else None,
+        Path(closures) if isinstance(closures, (str, Path)) and closures else None,
         Path(flex) if isinstance(flex, (str, Path)) else flex,
     )
     extra = ([package_dir] if isinstance(package_dir, (str, Path)) else list(package_dir or []))
     info = read_urdf(urdf_path, pkg, extra)
-    cl = read_closures(cl_path)
     fx = read_flex(flex_src)
+    cl = read_closures(cl_path) if given is None else Closures((), tuple(fx.actuators), {},
+                                                               f"{urdf_path}: closures")
     model = build_model(urdf_path)
     if cl.replace:
         model = _replace_joints(model, cl.replace, cl.source)
+    if given is not None:
+        from pinflex.robot.from_pinocchio import closure_pairs
+
+        cl = replace(cl, pairs=tuple(closure_pairs(model, given, name)))
     return build_robot(name, info, model, cl, fx, pkg)
 
 
