@@ -398,3 +398,22 @@ def test_load_urdf_with_constraint_list():
                   pinflex.load(model, closures=cons, flex=flex)):
         assert robot.actuated == ("mot1", "mot2")  # flex's [actuators]
         np.testing.assert_allclose(pinflex.modes(robot).frequencies_hz, ref, rtol=1e-10)
+
+
+def test_drawing_a_robot_built_from_pinocchio_objects():
+    """Its visuals come from the Pinocchio visual model: placed as the URDF's (round-off)."""
+    from pinflex.viz.frames import mode_frames
+
+    model, cons, flex, mot = pinocchio_objects("fivebar")
+    vis = pin.buildGeomFromUrdf(model, str(ROBOTS / "fivebar" / "robot.urdf"),
+                                pin.GeometryType.VISUAL)
+    robot = pinflex.from_pinocchio(model, cons, flex=flex, actuated=mot, visual_model=vis)
+    fr = mode_frames(pinflex.modes(robot, n=1), 1, n_frames=4)
+    ref = mode_frames(pinflex.modes(pinflex.load("fivebar"), n=1), 1, n_frames=4)
+    assert sorted(v.kind for v in fr.visuals) == sorted(v.kind for v in ref.visuals)
+    np.testing.assert_allclose(np.array(list(fr.placements.values())),
+                               np.array(list(ref.placements.values())), atol=1e-12)
+    bare = pinflex.from_pinocchio(model, cons, flex=flex, actuated=mot)
+    assert mode_frames(pinflex.modes(bare, n=1), 1, n_frames=2).visuals == ()
+    mj = mode_frames(pinflex.modes(pinflex.load(MJCF), n=1), 1, n_frames=2)
+    assert sorted(v.kind for v in mj.visuals) == ["box", "cylinder"]

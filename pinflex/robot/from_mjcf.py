@@ -10,6 +10,7 @@ it is put back here for top-level bodies without joints (the usual root body).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from pathlib import Path
 from typing import Any
@@ -60,7 +61,7 @@ def load_mjcf(path: Path, flex: Path | dict[str, Any] | None = None) -> Robot:
     visual = _geometry(model, xml, pin.GeometryType.VISUAL)
     collision = _geometry(model, xml, pin.GeometryType.COLLISION)
     facts = model_facts(model, name, collision)
-    facts = type(facts)(xml, facts.name, facts.links, facts.joints, facts.root)
+    facts = dataclasses.replace(facts, path=xml)
     cl = Closures(tuple(pairs), info.actuated, {}, f"{xml}: <equality>")
     fx = read_flex(flex)
     return build_robot(name, facts, model, cl, fx, pkg, visual, collision)

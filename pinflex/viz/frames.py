@@ -457,8 +457,9 @@ def mode_frames(
         if ln in flexible or not model.existFrame(ln, pin.FrameType.BODY):
             continue
         link_rest[ln] = data.oMf[model.getFrameId(ln, pin.FrameType.BODY)].homogeneous.copy()
-    visuals_by_link, warnings = read_visuals(rob.urdf.path, rob.package_dir,
-                                              rob.urdf.package_path)
+    from pinflex.viz.geometry import robot_visuals
+
+    visuals_by_link, warnings = robot_visuals(rob)  # the URDF's, or the Pinocchio model's
     visuals = tuple(v for ln, vs in visuals_by_link.items()
                     if ln not in flexible and ln in link_rest for v in vs)
     rest = {v.name: link_rest[v.link] @ v.origin for v in visuals}
