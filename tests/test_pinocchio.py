@@ -417,3 +417,34 @@ def test_drawing_a_robot_built_from_pinocchio_objects():
     assert mode_frames(pinflex.modes(bare, n=1), 1, n_frames=2).visuals == ()
     mj = mode_frames(pinflex.modes(pinflex.load(MJCF), n=1), 1, n_frames=2)
     assert sorted(v.kind for v in mj.visuals) == ["box", "cylinder"]
+
+
+def test_mjcf_several_top_level_bodies_refused(tmp_path):
+    """Pinocchio 4.1's MJCF parser reads only the first top-level body (measured: the
+    second body's subtree is missing from the model), so pinflex refuses such a file."""
+    s = (MJCF / "robot.xml").read_text()
+    i, j = s.index('      <body name="proximal_2"'), s.index("    </body>\n  </worldbody>")
+    tmp = tmp_path / "two.xml"
+    tmp.write_text(s[:i] + '    </body>\n    <body name="ground2">\n' + s[i:])
+    assert j > i
+    with pytest.raises(pinflex.PinflexError, match="'ground2' is dropped .* one root body"):
+        pinflex.load(tmp, flex=MJCF / "flex.toml")
+
+
+def test_bodies_fixed_to_the_world_in_code_are_ground():
+    """A model built in code with two BODY frames on the universe: both are the ground."""
+    model = pin.Model()
+    model.addBodyFrame("base", 0, pin.SE3.Identity(), 0)
+    b2 = model.addBodyFrame("pedestal", 0, pin.SE3(np.eye(3), np.array([0.0, 0, 0.1])), 0)
+    j = model.addJoint(0, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([0.0, 0, 0.1])),
+                       "mot")
+    model.appendBodyToJoint(j, pin.Inertia(1.0, np.zeros(3), np.eye(3) * 1e-3),
+                            pin.SE3.Identity())
+    model.addJointFrame(j, b2)
+    robot = pinflex.from_pinocchio(model, [], actuated=[])
+    assert robot.urdf.root == "base"
+    assert robot.urdf.joints["mot"].parent == "pedestal"
+    assert robot.urdf.joints["pedestal_fixed"].type == "fixed"
+    from pinflex.robot.structure import link_body
+
+    assert link_body(robot, "pedestal") == link_body(robot, "base") == "ground"

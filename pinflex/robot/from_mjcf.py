@@ -5,7 +5,9 @@ and ``weld`` (6d) elements, placed where MuJoCo places them (connect: ``anchor``
 frame; weld: body2's frame moved by ``anchor``, body1's side by ``relpose`` or by the
 relative pose at qpos0), each side on its own body; the actuated joints are those named by
 ``<actuator>`` elements. Pinocchio 4.1's parser drops the placement of top-level bodies:
-it is put back here for top-level bodies without joints (the usual root body).
+it is put back here for top-level bodies without joints (the usual root body). The parser
+reads only the first top-level body: a file with several is refused (wrap the robot in one
+root body).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pinflex.errors import ConfigError, InputFileError
+from pinflex.errors import ConfigError, InputFileError, ModelError
 from pinflex.io.mjcf import MjcfInfo, read_mjcf
 from pinflex.io.package import Closures, read_flex
 from pinflex.robot.from_pinocchio import _complete_frames, add_anchor_frame, model_facts
@@ -52,6 +54,13 @@ def load_mjcf(path: Path, flex: Path | dict[str, Any] | None = None) -> Robot:
         model = pin.buildModelFromMJCF(str(xml))
     except (RuntimeError, ValueError) as exc:
         raise InputFileError(f"{xml}: Pinocchio cannot read it ({exc})") from exc
+    lost = [b for b in info.top_bodies if not model.existFrame(b, FT.BODY)]
+    if lost:
+        raise ModelError(
+            f"{xml.name}: top-level body {lost[0]!r} is dropped by Pinocchio's MJCF parser, "
+            f"which reads only the first top-level body ({next(iter(info.top_bodies))!r}): "
+            f"wrap the robot in one root body"
+        )
     _complete_frames(model)
     _place_top_bodies(model, info)
     pairs = _closure_frames(model, info)

@@ -124,7 +124,22 @@ def _joint_name(model: pin.Model, j: str | int, where: str) -> str:
 
 
 def _complete_frames(model: pin.Model) -> None:
-    """Give every joint its JOINT frame and a BODY frame (a model built in code may lack them)."""
+    """Give every joint its JOINT frame and a BODY frame (a model built in code may lack them).
+
+    Bodies fixed to the world besides the root (several top-level bodies of an MJCF file)
+    get a FIXED_JOINT frame from the root, so that they are part of the ground.
+    """
+    roots = [fid for fid, f in enumerate(model.frames)
+             if f.type == FT.BODY and f.parentJoint == 0 and f.parentFrame == 0]
+    for fid in roots[1:]:
+        f = model.frames[fid]
+        name = f"{f.name}_fixed"
+        while model.existFrame(name):
+            name += "_"
+        new = model.addFrame(pin.Frame(name, 0, roots[0], f.placement, FT.FIXED_JOINT),
+                             False)
+        f.parentFrame = new
+        model.frames[fid] = f
     for jid in range(1, model.njoints):
         name = model.names[jid]
         if not model.existFrame(name, FT.JOINT):
