@@ -448,3 +448,24 @@ def test_bodies_fixed_to_the_world_in_code_are_ground():
     from pinflex.robot.structure import link_body
 
     assert link_body(robot, "pedestal") == link_body(robot, "base") == "ground"
+
+
+def test_dq_and_frame_motion_agree_with_pinocchio_jacobian():
+    """Rigid links, elastic joints (ur5flex with its links rigid): a mode is a pure joint
+    motion, so Pinocchio's own frame Jacobian maps dq to the frame's motion, in each
+    reference (getFrameJacobian(model, data, frame, reference) @ dq = frame_motion)."""
+    flex = tomllib.loads((ROBOTS / "ur5flex" / "flex.toml").read_text())
+    flex["links"] = {}
+    model = pin.buildModelFromUrdf(str(ROBOTS / "ur5flex" / "robot.urdf"))
+    robot = pinflex.from_pinocchio(model, [], flex=flex, actuated=list(flex["actuators"]))
+    res = pinflex.modes(robot, n=6)
+    assert res.frequencies_hz.size == 6 and res.n_mechanisms == 0
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, res.q)
+    pin.updateFramePlacements(robot.model, data)
+    fid = robot.model.getFrameId("tool0")
+    for ref in (pin.LOCAL, pin.LOCAL_WORLD_ALIGNED, pin.WORLD):
+        J = pin.getFrameJacobian(robot.model, data, fid, ref)
+        for k in range(1, 7):
+            v = res.frame_motion("tool0", k, reference=ref).vector
+            np.testing.assert_allclose(J @ res.dq(k), v, atol=1e-12 * np.abs(v).max())
