@@ -104,7 +104,7 @@ class ModalResult:
                 the beam node at its point (every joint and closure frame is a node; a
                 frame between nodes follows the nearest node through a rigid offset).
             mode: mode number, 1-based; the shape is mass-normalised
-                (``phi^T M phi = 1``), so the motion is [m, rad] per sqrt(kg m^2).
+                (``phi^T M phi = 1``), as ``shapes``.
             reference: ``pin.LOCAL`` (default: frame axes at its origin),
                 ``pin.LOCAL_WORLD_ALIGNED`` (world axes at its origin) or ``pin.WORLD``
                 (spatial motion at the world origin), as Pinocchio defines them.
