@@ -415,7 +415,7 @@ def test_drawing_needs_no_robot_when_the_result_keeps_it(prrr) -> None:
     import dataclasses
 
     robot, res = prrr
-    orphan = dataclasses.replace(res, robot="not_a_bundled_robot")
+    orphan = dataclasses.replace(res, robot="not_a_bundled_robot", robot_object=None)
     with pytest.raises(ConfigError, match="robot=pinflex.load"):
         mode_frames(orphan, 1)
     # the attribute the result keeps its Robot in (issue 10; read with getattr)
