@@ -100,6 +100,11 @@ def test_link_inertias_recovered_from_the_model():
         assert li.mass == pytest.approx(ref[ln].mass, rel=1e-12)
         np.testing.assert_allclose(li.com, ref[ln].com, atol=1e-14)
         np.testing.assert_allclose(li.inertia, ref[ln].inertia, atol=1e-15)
+    fj = pinflex.load("fivebar").urdf.joints
+    for jn, ji in robot.urdf.joints.items():  # joint placements and limits as the file's
+        assert (ji.type, ji.parent, ji.child, ji.lower, ji.upper) == (
+            fj[jn].type, fj[jn].parent, fj[jn].child, fj[jn].lower, fj[jn].upper)
+        np.testing.assert_allclose(ji.origin, fj[jn].origin, atol=1e-15)
 
 
 def test_closure_on_a_flexible_link_acts_at_its_anchor_point(tmp_path):

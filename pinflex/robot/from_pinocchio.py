@@ -222,6 +222,8 @@ def model_facts(model: pin.Model, name: str, collision_model: Any = None) -> Urd
     if root not in links:
         links[root] = LinkInfo(root, 0.0, np.zeros(3), np.zeros((3, 3)), None)
     joints: dict[str, JointInfo] = {}
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
     for fid, f in enumerate(model.frames):
         if f.type not in (FT.JOINT, FT.FIXED_JOINT) or fid == 0:
             continue
@@ -230,12 +232,21 @@ def model_facts(model: pin.Model, name: str, collision_model: Any = None) -> Urd
         if child is None:
             continue
         parent = _link_of_frame(model, int(f.parentFrame), root)
+        lower = upper = None
         if f.type == FT.FIXED_JOINT:
             jtype = "fixed"
         else:
-            short = model.joints[f.parentJoint].shortname()
+            jm = model.joints[f.parentJoint]
+            short = jm.shortname()
             jtype = _TYPES.get(short, "prismatic" if short in _SLIDING else short)
-        joints[f.name] = JointInfo(f.name, jtype, parent, child)
+            if jm.nq == 1:
+                lo, hi = (float(model.lowerPositionLimit[jm.idx_q]),
+                          float(model.upperPositionLimit[jm.idx_q]))
+                lower = lo if np.isfinite(lo) and abs(lo) < 1e300 else None
+                upper = hi if np.isfinite(hi) and abs(hi) < 1e300 else None
+        pf = int(model.getFrameId(parent, FT.BODY)) if model.existFrame(parent, FT.BODY) else 0
+        origin = (data.oMf[pf].inverse() * data.oMf[fid]).homogeneous
+        joints[f.name] = JointInfo(f.name, jtype, parent, child, origin, None, lower, upper)
     if collision_model is not None:
         links = _with_collisions(model, links, collision_model, root)
     return UrdfInfo(Path(name), name, links, joints, root)
