@@ -52,9 +52,10 @@ def pinocchio_objects(name: str, kind: str = "rigid"):
     return model, cons, flex, list(y.get("name_mot") or [])
 
 
-# 3t1r: its three lowest modes move by ~3e-10 relative when the platform's centre of mass
-# moves by 1.4e-16 m (measured: robots/3t1r from its files, com + 1.4e-16): the inertias
-# recovered from the pin.Model differ from the file's by such round-off, hence 1e-8 there.
+# 3t1r: on the full mesh its three lowest modes move by ~3e-10 relative when the platform's
+# centre of mass moves by 1.4e-16 m (measured: robots/3t1r from its files, com + 1.4e-16);
+# the inertias recovered from the pin.Model differ from the file's by such round-off
+# (measured: 1.6e-9 on the full mesh, 1.1e-11 with the default reduction), hence 1e-8 there.
 @pytest.mark.parametrize("name, tol", [("fivebar", 1e-10), ("2prrr", 1e-10),
                                        ("stewart", 1e-10), ("ur5flex", 1e-10),
                                        ("3t1r", 1e-8)])
@@ -241,9 +242,9 @@ def test_open_q_refused():
 
 @pytest.mark.parametrize("name, frame", [("fivebar", "tool"), ("ur5flex", "tool0")])
 def test_compliance_identity(name, frame):
-    """sum over ALL modes of m_k m_k^T / omega_k^2 = the frame's compliance."""
+    """sum over ALL modes of m_k m_k^T / omega_k^2 = the frame's compliance (full mesh)."""
     robot = pinflex.load(name)
-    res = pinflex.modes(robot, n=100000, formulation="exact")
+    res = pinflex.modes(robot, n=100000, formulation="exact", reduce=False)
     assert res.n_mechanisms == 0 and res.frequencies_hz.size == res.dofs
     om2 = (2 * np.pi * res.frequencies_hz) ** 2
     for ref in (pin.LOCAL, pin.LOCAL_WORLD_ALIGNED, pin.WORLD):
@@ -251,7 +252,8 @@ def test_compliance_identity(name, frame):
         for k in range(1, res.frequencies_hz.size + 1):
             m = res.frame_motion(frame, k, reference=ref).vector
             C += np.outer(m, m) / om2[k - 1]
-        st = pinflex.stiffness(robot, frame, q=res.q, formulation="exact", reference=ref)
+        st = pinflex.stiffness(robot, frame, q=res.q, formulation="exact", reduce=False,
+                               reference=ref)
         np.testing.assert_allclose(C, st.compliance, rtol=0, atol=1e-9 * np.abs(C).max())
 
 
