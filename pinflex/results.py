@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly
-from pinflex.core.structure import GROUND
+from pinflex.core.structure import GROUND, Beam
 
 FloatArray = NDArray[np.float64]
 
@@ -202,15 +202,20 @@ class ModalResult:
         return mode - 1
 
     def link_motions(self, mode: int) -> dict[str, LinkMotion]:
-        """Displacement of every body in a mode (1-based), for drawing and checks."""
+        """Displacement of every body in a mode (1-based), for drawing and checks.
+
+        A link reduced onto its attachment nodes (Craig-Bampton, the automatic reduction)
+        is expanded back to the nodes of the mesh it was reduced from, so that motion
+        inside the link (its fixed-interface modes) is seen, not only its ends.
+        """
         x = self.raw(mode)
         a = self.assembly
         s, lay = a.structure, a.layout
         out = {}
         for b in s.beams:
             o = lay.beam_offset[b.name]
-            d = x[o : o + 6 * b.nodes.shape[0]].reshape(-1, 6)
-            out[b.name] = LinkMotion(b.name, "beam", b.nodes, d, (b.name,))
+            points, d = _beam_motion(b, x[o : o + b.size])
+            out[b.name] = LinkMotion(b.name, "beam", points, d, (b.name,))
         for r in s.rigid:
             o = lay.rigid_offset[r.name]
             links = tuple(p.name for p in r.parts) or (r.name,)
@@ -249,6 +254,25 @@ class ModalResult:
                 {"joints": list(m.joints), "bodies": list(m.bodies)} for m in self.mechanisms
             ],
         }
+
+
+def _beam_motion(b: Beam, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Node positions (f, 3) [m] and displacements (f, 6) of a link from its coordinates.
+
+    Args:
+        b: the link as assembled.
+        y: (b.size,) its raw coordinates: node DOFs in world axes, then internal ones.
+    """
+    m = b.nodes.shape[0]
+    if b.recovery is None or b.axes is None:
+        return b.nodes, y[: 6 * m].reshape(-1, 6)
+    stations, psi = b.recovery
+    R = b.axes  # rows: the link's local axes in world coordinates
+    local = y.copy()
+    local[: 6 * m] = (y[: 6 * m].reshape(-1, 3) @ R.T).ravel()  # world -> local axes
+    fine = (psi[:, : y.size] @ local).reshape(-1, 3) @ R  # local -> world axes
+    points = b.nodes[0] + np.asarray(stations)[:, None] * R[0]
+    return points, fine.reshape(-1, 6)
 
 
 def energies(

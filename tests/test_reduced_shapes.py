@@ -1,0 +1,40 @@
+"""Mode shapes of automatically reduced links, expanded back to the mesh they came from.
+
+Reference: the same robot analysed on its full mesh (``reduce=False``): Craig-Bampton is a
+Galerkin projection of that mesh, so the expanded shapes converge to its shapes; the
+tolerance sits above what is measured here (<= 2e-3 of the largest displacement).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex.viz import mode_frames
+
+
+def _beams(res: pinflex.ModalResult, k: int) -> np.ndarray:
+    lm = res.link_motions(k)
+    return np.concatenate([m.displacements.ravel() for m in lm.values() if m.kind == "beam"])
+
+
+@pytest.mark.parametrize("name", ["fivebar", "stewart"])
+def test_reduced_links_are_drawn_with_their_interior_motion(name: str) -> None:
+    robot = pinflex.load(name)
+    auto = pinflex.modes(robot, n=10)
+    full = pinflex.modes(robot, n=10, reduce=False)
+    assert any(b.n_internal for b in auto.assembly.structure.beams)  # something was reduced
+    f = full.frequencies_hz
+    gap = np.diff(f) / f[1:]
+    single = [k for k in range(1, 11)  # a shape in a double mode is any of its pair's
+              if (k == 1 or gap[k - 2] > 1e-3) and (k == f.size or gap[k - 1] > 1e-3)]
+    assert len(single) >= 2
+    for k in single:
+        a, b = _beams(auto, k), _beams(full, k)
+        assert a.shape == b.shape  # the full mesh's nodes, not only the attachment nodes
+        s = np.sign(a @ b)
+        assert np.abs(s * a - b).max() <= 5e-3 * np.abs(b).max(), k
+        # the default drawing amplitude follows from the shape: the same picture
+        fa, fb = mode_frames(auto, k, robot=robot), mode_frames(full, k, robot=robot)
+        assert fa.amplitude == pytest.approx(fb.amplitude, rel=1e-2), k
