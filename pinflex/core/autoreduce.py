@@ -1,9 +1,10 @@
 """Automatic Craig-Bampton reduction of meshed links, with an a-posteriori error bound.
 
-Every meshed link is reduced onto its attachment nodes (Craig-Bampton). How many
-fixed-interface modes each link keeps is chosen from the frequency band asked for: all
-the link's fixed-interface modes up to :data:`BAND` times the highest frequency requested,
-and more until the error bound of every requested mode is below :data:`TOLERANCE`.
+Every meshed link is reduced onto its attachment nodes (Craig-Bampton). Each link keeps
+its first :data:`CAP` fixed-interface modes (all, if it has fewer), and more when the
+frequency band asked for needs them: all the link's fixed-interface modes up to
+:data:`BAND` times the highest frequency requested, and more until the error bound of
+every requested mode is below :data:`TOLERANCE`.
 
 The error bound. A Craig-Bampton model is a Rayleigh-Ritz (Galerkin) projection of the
 full mesh, so its eigenvalues are upper bounds (``theta_j >= lambda_j``). The full space
@@ -51,11 +52,15 @@ TOLERANCE = 1e-4
 SAFETY = 2.0
 """Factor on the second-order estimate (it neglects the interaction of reduced modes)."""
 
-START_MODES = 2
-"""Fixed-interface modes per link of the first trial (the band then decides)."""
+ROUNDOFF = 1e-8
+"""Floor of a reduced model's estimate: the dense eigensolvers' relative round-off on a
+low mode of a stiff robot (the full mesh and a reduction keeping every fixed-interface
+mode differ by up to 1e-9 on the 3-T1R's first mode); differences below it are not
+resolved."""
 
 CAP = 12
-"""Fixed-interface modes per link assembled at first (more only if the bound needs them)."""
+"""Fixed-interface modes per link assembled and solved for at first (more only if the band
+or the bound needs them)."""
 
 
 def craig_bampton_family(
@@ -206,19 +211,24 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         terms: each link's boundary motion, if already at hand (:func:`_link_terms`).
 
     Returns:
-        (n,) bounds on ``(f - f_full) / f_full``; 0 for a structure with no reduced link.
+        (n,) bounds on ``(f - f_full) / f_full``, at least :data:`ROUNDOFF`; 0 for a
+        structure with no reduced link.
     """
     n = omega2.size
     theta = np.clip(omega2, 0.0, None)
     lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
     quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
+    reduced = False
     for name, red, ul in _link_terms(a, shapes) if terms is None else terms:
+        reduced = True
         k = red.omega2.size if kept is None else kept[name]
         q, cut = _forms(red, ul, k)
         lin += q
         gap = 1.0 - theta / cut
         quad += np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
-    return _bound(theta, lin, quad)
+    if not reduced:
+        return np.zeros(n)
+    return np.maximum(_bound(theta, lin, quad), ROUNDOFF)
 
 
 def _predict(terms: list[tuple[str, LinkReduction, FloatArray]], omega2: FloatArray,
@@ -262,11 +272,13 @@ def solve_auto(
     """Solve with each reduced link keeping the fixed-interface modes the band needs.
 
     The structure is assembled once with every link carrying up to :data:`CAP`
-    fixed-interface modes; a choice of fewer modes is a choice of generalised
-    coordinates (the modal coordinates of a link are never eliminated by a closure), so
-    each trial is a solve on a sub-matrix. A first solve with :data:`START_MODES` per
-    link gives mode shapes from which each link's need is predicted; the second solve
-    is checked by the bound (and grown, rarely, until it holds).
+    fixed-interface modes and solved once with all of them: one eigensolve per pose,
+    checked by the bound (a choice of fewer modes would be a choice of generalised
+    coordinates, a solve on a sub-matrix, but a first trial with fewer modes to predict
+    each link's need costs a second eigensolve, more than the modes it saves). Only if
+    the bound fails are more modes assembled (4 x :data:`CAP`), starting from the modes
+    already tried and grown as each link's share of the bound predicts. The answer at a
+    pose depends on that pose only (not on the poses analysed before it).
 
     Args:
         s: the structure, its reduced links carrying every fixed-interface mode.
@@ -278,6 +290,7 @@ def solve_auto(
         (assembly, eigenpairs over all its coordinates (zero on those not kept), bounds).
     """
     cap = CAP
+    tried: int | None = None  # modes per link of the first trial at a grown cap
     while True:
         fam = {b.name: truncate(b, min(cap, family_size(b))) if family_size(b) else b
                for b in s.beams}
@@ -288,13 +301,14 @@ def solve_auto(
         if first is None:  # a modal coordinate was eliminated: solve with them all
             eig = eigen(a, np.arange(a.n))
             return a, eig, error_estimates(a, eig.omega2, eig.shapes)
-        ks = {name: min(START_MODES, k) for name, k in kmax.items()}
+        ks = dict(kmax) if tried is None else {n: min(tried, k) for n, k in kmax.items()}
         for _ in range(8):
             keep = _kept(a.n, first, kmax, ks)
             eig = _padded(eigen(a, keep), keep, a.n)
             terms = _link_terms(a, eig.shapes)
             est = error_estimates(a, eig.omega2, eig.shapes, ks, terms)
-            if not est.size or float(est.max()) <= tolerance:
+            if not est.size or (float(est.max()) <= tolerance
+                                and _band_kept(s, eig.omega2, ks)):
                 return a, eig, est
             grow = _predict(terms, eig.omega2, ks, tolerance)
             if grow == ks:
@@ -306,7 +320,15 @@ def solve_auto(
             log.info("automatic reduction: every fixed-interface mode kept; largest error "
                      "bound %.3g", float(est.max()))
             return a, eig, est
+        tried = cap
         cap = 4 * cap
+
+
+def _band_kept(s: Structure, omega2: FloatArray, ks: dict[str, int]) -> bool:
+    """Every link keeps its fixed-interface modes below :data:`BAND` x the top frequency."""
+    top = BAND * BAND * float(np.clip(omega2, 0.0, None).max(initial=0.0))
+    return all(int(np.searchsorted(b.reduction.omega2, top, side="right")) <= ks[b.name]
+               for b in s.beams if b.reduction is not None and b.name in ks)
 
 
 def _internal_q(a: Assembly, kmax: dict[str, int]) -> dict[str, int] | None:

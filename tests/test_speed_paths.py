@@ -1,0 +1,54 @@
+"""The fast paths of repeated analyses give the answers of a fresh analysis, within the
+error estimate they state.
+
+References: pinflex's own full mesh (reduce=False, validated against OpenSeesPy and
+closed forms elsewhere) and a fresh :func:`pinflex.modes` at the same pose; what is
+checked is an invariant (|f / f_full - 1| <= error_estimate; the answer at a pose does
+not depend on the poses analysed before), not a copied value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex.core.autoreduce import CAP, TOLERANCE
+
+POSES = {
+    "stewart": [{"mot_1": 0.01, "mot_2": -0.015, "mot_4": 0.02}, {"mot_3": -0.02},
+                {"mot_1": -0.01, "mot_5": 0.01, "mot_6": 0.015}],
+    "fivebar": [{"mot1": 0.1, "mot2": -0.12}, {"mot1": -0.15, "mot2": 0.05},
+                {"mot1": 0.0, "mot2": 0.14}],
+}
+
+
+def _within(res: pinflex.ModalResult, full: pinflex.ModalResult) -> None:
+    err = np.abs(res.frequencies_hz / full.frequencies_hz - 1)
+    assert np.all(err <= res.error_estimate + 1e-12), (err, res.error_estimate)
+    assert np.all(res.error_estimate <= TOLERANCE)
+
+
+@pytest.mark.parametrize("name", ["stewart", "fivebar"])
+def test_analyzer_poses_equal_fresh_analyses(name: str) -> None:
+    """An Analyzer's pose gives a fresh analysis' numbers (history-free: maps do not
+    depend on their chunking), within its estimate of the full mesh."""
+    robot = pinflex.load(name)
+    an = pinflex.Analyzer(robot, n=10, elements=10)
+    for pose in POSES[name]:
+        res = an.modes(pose)
+        fresh = pinflex.modes(pinflex.load(name), pose, n=10, elements=10)
+        np.testing.assert_allclose(res.frequencies_hz, fresh.frequencies_hz, rtol=1e-12)
+        np.testing.assert_allclose(res.error_estimate, fresh.error_estimate, rtol=1e-9)
+        _within(res, pinflex.modes(robot, pose, n=10, elements=10, reduce=False))
+
+
+def test_many_modes_grow_beyond_the_first_cap() -> None:
+    """More modes than the first CAP fixed-interface modes per link can carry: the band
+    and the bound grow the reduction, and the bound still holds."""
+    robot = pinflex.load("fivebar")
+    res = pinflex.modes(robot, n=40, elements=20)
+    full = pinflex.modes(robot, n=40, elements=20, reduce=False)
+    _within(res, full)
+    kept = [b.n_internal for b in res.assembly.structure.beams if b.reduction is not None]
+    assert max(kept) > CAP
