@@ -20,7 +20,12 @@ FloatArray = NDArray[np.float64]
 def project_blocks(
     s: Structure, layout: Layout, mats: dict[str, BeamMatrices], T: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """Dense ``T^T K_raw T`` and ``T^T M_raw T`` from the block-diagonal raw matrices."""
+    """Dense ``T^T K_raw T`` and ``T^T M_raw T`` from the block-diagonal raw matrices.
+
+    A reduced link, a rigid body and a sprung joint move few generalised coordinates:
+    each of their blocks is projected on those only (the columns of its rows of ``T``
+    that are not zero). A full-mesh link's block is projected as a whole.
+    """
     n = T.shape[1]
     K = np.zeros((n, n))
     M = np.zeros((n, n))
@@ -28,8 +33,7 @@ def project_blocks(
         o = layout.beam_offset[b.name]
         Tb = T[o : o + b.size]
         if b.n_internal:  # a reduced link moves few coordinates: project only those
-            nz = np.flatnonzero(np.any(Tb != 0.0, axis=0))
-            Tn = Tb[:, nz]
+            nz, Tn = _moved(Tb)
             ix = np.ix_(nz, nz)
             K[ix] += Tn.T @ mats[b.name].K @ Tn
             M[ix] += Tn.T @ mats[b.name].M @ Tn
@@ -39,14 +43,23 @@ def project_blocks(
     for r in s.rigid:
         if r.parts:
             o = layout.rigid_offset[r.name]
-            Tb = T[o : o + 6]
-            M += Tb.T @ sum(p.at(r.reference) for p in r.parts) @ Tb
+            nz, Tn = _moved(T[o : o + 6])
+            Mb = r.parts[0].at(r.reference)
+            for p in r.parts[1:]:
+                Mb = Mb + p.at(r.reference)
+            M[np.ix_(nz, nz)] += Tn.T @ Mb @ Tn
     for j in s.joints:
         if j.dof and np.any(j.stiffness > 0):
             o = layout.joint_offset[j.name]
-            Tb = T[o : o + j.dof]
-            K += (Tb.T * j.stiffness) @ Tb
+            nz, Tn = _moved(T[o : o + j.dof])
+            K[np.ix_(nz, nz)] += (Tn.T * j.stiffness) @ Tn
     return 0.5 * (K + K.T), 0.5 * (M + M.T)
+
+
+def _moved(Tb: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
+    """The coordinates a block's rows of ``T`` move, and those columns."""
+    nz = np.flatnonzero(Tb.any(axis=0))
+    return nz, Tb[:, nz]
 
 
 def raw_matrices(
