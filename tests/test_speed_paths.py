@@ -52,3 +52,26 @@ def test_many_modes_grow_beyond_the_first_cap() -> None:
     _within(res, full)
     kept = [b.n_internal for b in res.assembly.structure.beams if b.reduction is not None]
     assert max(kept) > CAP
+
+
+def test_equal_links_share_one_craig_bampton_family() -> None:
+    """The 6-UPS legs are equal in their own axes: one reduction for all of them, the
+    same numbers as a reduction of each (regression check of the sharing, exact)."""
+    from pinflex.core.autoreduce import craig_bampton_family
+
+    robot = pinflex.load("stewart")
+    res = pinflex.modes(robot, n=6, elements=10)
+    keys = [k for k in robot.cache if isinstance(k, tuple) and k[0] == "craig-bampton family"]
+    n_reduced = sum(b.reduction is not None for b in res.assembly.structure.beams)
+    assert 1 <= len(keys) < n_reduced
+    b = next(b for b in res.assembly.structure.beams if b.reduction is not None)
+    shared = robot.cache[keys[0]]
+    K, M = shared[0], shared[1]
+    cache: dict[object, object] = {}
+    first = craig_bampton_family(K, M, list(range(12)), cache)
+    assert craig_bampton_family(K.copy(), M.copy(), list(range(12)), cache) is first
+    alone = craig_bampton_family(K, M, list(range(12)))
+    for x, y in zip(first[:3], alone[:3], strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert not first[0].flags.writeable
+    assert b.local_K is not None and not b.local_K.flags.writeable

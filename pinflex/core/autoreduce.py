@@ -27,9 +27,11 @@ the bound is the reduction error of the link interiors only.
 
 from __future__ import annotations
 
+import hashlib
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, MutableMapping
 from dataclasses import replace
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -64,7 +66,8 @@ or the bound needs them)."""
 
 
 def craig_bampton_family(
-    K: FloatArray, M: FloatArray, boundary: list[int]
+    K: FloatArray, M: FloatArray, boundary: list[int],
+    cache: MutableMapping[Any, Any] | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
 
@@ -75,6 +78,9 @@ def craig_bampton_family(
         K: (n, n) link stiffness in its local axes.
         M: (n, n) link mass.
         boundary: (nb,) boundary DOF indices (attachment nodes' 6 DOFs each).
+        cache: the caller's cache (a Robot's): equal links (same ``K``, ``M`` and
+            boundary, compared by a digest of their bytes) share one reduction, whose
+            arrays are then read-only.
 
     Returns:
         ``(Kr, Mr, T, reduction)``: (nb + ni, nb + ni) reduced matrices, the (n, nb + ni)
@@ -83,6 +89,17 @@ def craig_bampton_family(
     Raises:
         AnalysisError: the boundary does not restrain the link's rigid motions.
     """
+    if cache is not None:
+        Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
+        key = ("craig-bampton family", K.shape, tuple(int(x) for x in boundary),
+               hashlib.blake2b(Kc.tobytes() + Mc.tobytes(), digest_size=20).digest())
+        hit = cache.get(key)
+        if hit is None:
+            hit = craig_bampton_family(Kc, Mc, boundary)
+            for arr in (*hit[:3], hit[3].omega2, hit[3].G, hit[3].C):
+                arr.flags.writeable = False
+            cache[key] = hit
+        return cast("tuple[FloatArray, FloatArray, FloatArray, LinkReduction]", hit)
     n = K.shape[0]
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)

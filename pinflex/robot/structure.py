@@ -16,8 +16,9 @@ The robot is a loaded one; the structure is in world coordinates at that pose.
 from __future__ import annotations
 
 import logging
+from collections.abc import MutableMapping
 from dataclasses import dataclass, replace
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -380,7 +381,7 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
     if opts.reduce is not False and kind == "elements":
         bn = [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk]
         if opts.reduce == AUTO:
-            beam = reduce_beam_auto(beam, bn)
+            beam = reduce_beam_auto(beam, bn, robot.cache)
         else:
             beam = reduce_beam(beam, bn, int(opts.reduce))  # type: ignore[arg-type]
     return beam
@@ -413,11 +414,13 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
                    reduction=reduction_of(Kl, Ml, dofs, T))
 
 
-def reduce_beam_auto(beam: Beam, boundary_nodes: list[int]) -> Beam:
+def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
+                     cache: MutableMapping[Any, Any] | None = None) -> Beam:
     """A meshed beam reduced onto some of its nodes with every fixed-interface mode.
 
     :func:`pinflex.core.autoreduce.solve_auto` keeps, per pose, the leading modes the
-    requested band needs (a slice of these matrices).
+    requested band needs (a slice of these matrices). With ``cache`` (the Robot's), links
+    whose local matrices and boundary are equal share one reduction (keyed by value).
     """
     bn = sorted(set(boundary_nodes))
     m = beam.nodes.shape[0]
@@ -426,7 +429,7 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int]) -> Beam:
     Kl, Ml = local_link_matrices(beam)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
-    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs)
+    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache)
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
                    recovery=(stations, T), kind="reduced", reduction=red)
