@@ -59,10 +59,19 @@ class Elimination:
         return T
 
     def apply(self, A: FloatArray) -> FloatArray:
-        """``A @ T`` for a dense (k, n_z) ``A``, without forming ``T``."""
+        """``A @ T`` for a dense (k, n_z) ``A``, without forming ``T``.
+
+        Only the rows of ``A`` that involve a slave coordinate take the product with
+        ``X`` (a tree map's rows mostly do not).
+        """
         out = A[:, self.masters]
         if self.slaves.size:
-            out = out + A[:, self.slaves] @ self.X
+            S = A[:, self.slaves]
+            rows = np.flatnonzero(S.any(axis=1))
+            if rows.size == A.shape[0]:
+                out += S @ self.X
+            elif rows.size:
+                out[rows] += S[rows] @ self.X
         return out
 
 
