@@ -193,7 +193,8 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     s = 0.0
     for _ in range(3):
         try:
-            mu, V = sla.eigh(M, K + s * M, subset_by_index=[N - k, N - 1], driver="gvx")
+            mu, V = sla.eigh(M, K if s == 0.0 else K + s * M,
+                             subset_by_index=[N - k, N - 1], driver="gvx")
             break
         except np.linalg.LinAlgError:
             s = _shift(K, M) if s == 0.0 else 1e3 * s
@@ -218,8 +219,13 @@ def _shift(K: FloatArray | sp.spmatrix, M: FloatArray | sp.spmatrix) -> float:
 
 def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int) -> tuple[FloatArray, FloatArray]:
     s = _shift(K, M)
+    # A seeded random start (ARPACK's own is unseeded): the same model gives the same
+    # digits at every run (it differed by up to 2e-8 on a low mode); random, not a
+    # constant vector, which a symmetric robot's antisymmetric modes are orthogonal to.
+    v0 = np.random.default_rng(0).standard_normal(K.shape[0])
     try:
-        w, V = spla.eigsh(sp.csc_matrix(K), k=k, M=sp.csc_matrix(M), sigma=-s, which="LM")
+        w, V = spla.eigsh(sp.csc_matrix(K), k=k, M=sp.csc_matrix(M), sigma=-s, which="LM",
+                          v0=v0)
     except (RuntimeError, spla.ArpackNoConvergence) as exc:
         raise AnalysisError(f"the sparse eigensolver failed: {exc}") from exc
     order = np.argsort(w)
