@@ -29,14 +29,15 @@ def project_blocks(
     n = T.shape[1]
     K = np.zeros((n, n))
     M = np.zeros((n, n))
+    Kf, Mf = K.reshape(-1), M.reshape(-1)  # views: a block added at flat indices
     for b in s.beams:
         o = layout.beam_offset[b.name]
         Tb = T[o : o + b.size]
         if b.n_internal:  # a reduced link moves few coordinates: project only those
             nz, Tn = _moved(Tb)
-            ix = np.ix_(nz, nz)
-            K[ix] += Tn.T @ mats[b.name].K @ Tn
-            M[ix] += Tn.T @ mats[b.name].M @ Tn
+            flat = _flat(nz, n)
+            Kf[flat] += (Tn.T @ mats[b.name].K @ Tn).ravel()
+            Mf[flat] += (Tn.T @ mats[b.name].M @ Tn).ravel()
         else:
             K += Tb.T @ mats[b.name].K @ Tb
             M += Tb.T @ mats[b.name].M @ Tb
@@ -47,13 +48,18 @@ def project_blocks(
             Mb = r.parts[0].at(r.reference)
             for p in r.parts[1:]:
                 Mb = Mb + p.at(r.reference)
-            M[np.ix_(nz, nz)] += Tn.T @ Mb @ Tn
+            Mf[_flat(nz, n)] += (Tn.T @ Mb @ Tn).ravel()
     for j in s.joints:
         if j.dof and np.any(j.stiffness > 0):
             o = layout.joint_offset[j.name]
             nz, Tn = _moved(T[o : o + j.dof])
-            K[np.ix_(nz, nz)] += (Tn.T * j.stiffness) @ Tn
+            Kf[_flat(nz, n)] += ((Tn.T * j.stiffness) @ Tn).ravel()
     return 0.5 * (K + K.T), 0.5 * (M + M.T)
+
+
+def _flat(nz: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """Flat indices of the (nz, nz) block of an (n, n) C-ordered array."""
+    return (nz[:, None] * n + nz[None, :]).ravel()
 
 
 def _moved(Tb: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
