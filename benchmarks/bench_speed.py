@@ -13,8 +13,9 @@ What each side caches: pinflex's Robot keeps, between poses, each link's matrice
 own axes and their Craig-Bampton family (one per distinct link: equal links share it;
 built lazily on the first analysis, counted in the one-off time); nothing else is kept
 between poses (no mode choice carried from one pose to the next: a pose's answer is that
-of a fresh analysis), and the loop closure is solved at every pose. OpenSees keeps nothing: its model is built and solved at each call (its
-geometry changes with the pose; the home pose is timed, the others cost the same).
+of a fresh analysis), and the loop closure is solved at every pose. OpenSees keeps
+nothing: its model is built and solved at each call (its geometry changes with the pose;
+the home pose is timed, the others cost the same).
 
 Timings are best of ``--repeat`` runs (the machine is shared: noisy).
 
