@@ -66,3 +66,18 @@ def test_same_call_same_numbers_whatever_ran_before() -> None:
     # and the full mesh, after a reduced run, is the full mesh of a fresh robot
     full_fresh = pinflex.modes(pinflex.load("fivebar"), b, n=6).frequencies_hz
     np.testing.assert_allclose(pinflex.modes(r, b, n=6).frequencies_hz, full_fresh, rtol=1e-12)
+
+
+def test_every_subpackage_travels_in_the_wheel() -> None:
+    """pyproject.toml lists the packages explicitly (robots/ is mapped to pinflex.robots):
+    a subpackage missing there would be missing from ``pip install .`` (CI) though the
+    editable install of a developer finds it."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    found = {".".join(p.parent.relative_to(root).parts)
+             for p in (root / "pinflex").rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
