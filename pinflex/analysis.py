@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
@@ -31,6 +32,7 @@ from pinflex.robot.motion import (
 )
 from pinflex.robot.pose import Pose, Target, pose_at, solve_pose
 from pinflex.robot.robot import Robot
+from pinflex.robot.sizes import check_assembled, check_finite, check_memory
 from pinflex.robot.structure import link_body, structure_at
 
 FloatArray = NDArray[np.float64]
@@ -76,7 +78,12 @@ def assemble_at(
 
 
 def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
-    return assemble(structure_at(robot, q, opts), opts.formulation)
+    s = structure_at(robot, q, opts)
+    check_finite(s)
+    check_memory(s, robot.name)  # before anything of the model's size is allocated
+    a = assemble(s, opts.formulation)
+    check_assembled(a.K, a.M, robot.name)
+    return a
 
 
 def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eigen, FloatArray]:
@@ -87,7 +94,9 @@ def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eige
     solve, the bounds of a ``reduce=K`` model stated, 0 for the full mesh.
     """
     def asm(st: Structure) -> Assembly:
-        return assemble(st, opts.formulation)
+        a = assemble(st, opts.formulation)
+        check_assembled(a.K, a.M, st.name)  # no NaN/inf reaches the eigensolver
+        return a
 
     def eigen(a: Assembly, keep: NDArray[np.int64]) -> Eigen:
         if keep.size == a.n:
@@ -175,7 +184,10 @@ def _modes(
     n_modes = robot.flex.modes if n is None else check_count(n, "number of modes n", 1)
     with one_blas_thread():  # small dense LAPACK work: one thread is faster (see _blas)
         p = _pose(robot, pose, q, q0)
-        a, eig, est = solve_structure(structure_at(robot, p.q, opts), n_modes, opts)
+        s = structure_at(robot, p.q, opts)
+        check_finite(s)
+        check_memory(s, robot.name)  # before anything of the model's size is allocated
+        a, eig, est = solve_structure(s, n_modes, opts)
     res = ModalResult(
         robot=robot.name,
         pose=p.name,
@@ -186,6 +198,7 @@ def _modes(
         assembly=a,
         error_estimate=est,
         robot_object=robot,
+        actuators=dict(p.actuated),
     )
     if log.isEnabledFor(logging.INFO):
         for i, m in enumerate(res.mechanisms):
@@ -237,9 +250,12 @@ class Analyzer:
         try:
             q0 = self._q if self.warm_start else None
             res, _ = _modes(self.robot, pose, self.n, self.options, q0=q0)
-        except ClosureError:
+        except ClosureError as exc:
             if self._q is None or not self.warm_start:
                 raise
+            log.warning("pose %s: the loop closure from the previous pose failed (%s); solved "
+                        "again from the URDF zero pose, which may be another assembly branch",
+                        pose if isinstance(pose, str) else "given", exc)
             res, _ = _modes(self.robot, pose, self.n, self.options)  # from the URDF zero pose
         self._q = res.q
         return res
@@ -345,9 +361,14 @@ def _stiffness_at(robot: Robot, a: Assembly, q: FloatArray, fid: int, frame: str
     M = data.oMf[fid]
     body = structure_body(robot, robot.frame_link[frame], a)
     X = None if reference == pin.LOCAL else reference_map(M, reference)
-    Kc, Cc, V = frame_stiffness(a, Attachment(body, M.translation.copy()), M.rotation, X)
-    return FrameStiffness(frame, pose_name, q, Kc, Cc, V, principal(Cc[:3, :3]),
-                          principal(Cc[3:, 3:]), REFERENCES[reference])
+    Kc, Cc, V = frame_stiffness(a, Attachment(body, M.translation.copy()), M.rotation, X,
+                                what=f"frame {frame!r}")
+    Cf = Cc  # the finite compliance, for wrenches that do no work on the free motions
+    if V.size:
+        U = sla.null_space(V.T)
+        Cf = U @ sla.solve(U.T @ Kc @ U, U.T, assume_a="pos")
+    return FrameStiffness(frame, pose_name, q, Kc, Cc, V, principal(Cf[:3, :3], V[:3]),
+                          principal(Cf[3:, 3:], V[3:]), REFERENCES[reference])
 
 
 def structure_body(robot: Robot, link: str, a: Assembly) -> str:

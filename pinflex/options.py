@@ -16,9 +16,8 @@ from typing import Any
 
 from pinflex.core.assembly import FORMULATIONS
 from pinflex.errors import ConfigError
-from pinflex.io.package import BEAMS
+from pinflex.io.package import BEAMS, LOCKED, MAX_STIFFNESS
 
-LOCKED = "locked"
 AUTO = "auto"
 
 JointStiffness = float | str  # [N/m or N m/rad], or "locked"
@@ -71,9 +70,9 @@ def check_stiffness(joint: str, value: object, what: str = "stiffness") -> Joint
         raise ConfigError(f"{what} of joint {joint!r} = {value!r} must be a number >= 0 "
                           f"[N/m or N m/rad] or \"locked\"")
     v = float(value)
-    if not math.isfinite(v) or v < 0:
-        raise ConfigError(f"{what} of joint {joint!r} = {value!r} must be a finite number >= 0 "
-                          f"[N/m or N m/rad] or \"locked\"")
+    if not math.isfinite(v) or not 0 <= v <= MAX_STIFFNESS:
+        raise ConfigError(f"{what} of joint {joint!r} = {value!r} must be a number from 0 "
+                          f"(free) to {MAX_STIFFNESS:g} [N/m or N m/rad] or \"locked\"")
     return v
 
 

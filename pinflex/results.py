@@ -70,6 +70,7 @@ class ModalResult:
         robot_object: the :class:`~pinflex.robot.robot.Robot` analysed (drawing and
             Pinocchio-frame results use it); not compared, not pickled (None after
             unpickling), not in the JSON, which names the robot by ``robot``.
+        actuators: every actuated joint's value at the pose [m or rad].
     """
 
     robot: str
@@ -81,6 +82,7 @@ class ModalResult:
     assembly: Assembly = field(repr=False)
     error_estimate: FloatArray | None = None
     robot_object: Any = field(default=None, repr=False, compare=False)
+    actuators: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.error_estimate is None:
@@ -237,6 +239,7 @@ class ModalResult:
             "pose": self.pose,
             "formulation": self.formulation,
             "dofs": self.dofs,
+            "actuators": dict(self.actuators),
             "frequencies_hz": [float(f) for f in self.frequencies_hz],
             "error_estimate": [float(e) for e in self._estimate],
             "modes": [

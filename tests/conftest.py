@@ -7,11 +7,17 @@ this directory on sys.path):
   API (no Pinocchio), clamped or pinned by joints and closures.
 * :func:`direction_energy` splits a mode's kinetic energy by displacement direction, to
   pick axial, torsion and bending modes of a 3-D analysis by their shape.
+* :func:`require` gives a test its reference tool (OpenSeesPy, Chromium, ../shared): absent,
+  the test is skipped, but with ``CI=true`` it FAILS (a lost validation is not green).
 """
 
 from __future__ import annotations
 
+import importlib
+import os
+import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,6 +31,35 @@ REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "robots"
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 THIRD_PARTY = SHARED / "third_party" / "example-parallel-robots" / "robots"
+CI = os.environ.get("CI", "").strip().lower() in ("1", "true", "yes")
+
+
+def require(what: str | Path, *, program: bool = False, module_level: bool = False) -> Any:
+    """A test's reference tool, or skip (fail with ``CI=true``) when it is missing.
+
+    Args:
+        what: a module name (``"openseespy.opensees"``: the module is returned), a path
+            (``THIRD_PARTY``: returned when it exists), or with ``program=True`` the names of
+            an executable separated by ``|`` (``"chromium|chromium-browser"``: its path).
+        program: look ``what`` up on PATH.
+        module_level: called at a test module's top level.
+    """
+    if isinstance(what, Path):
+        found: Any = what if what.exists() else None
+    elif program:
+        found = next((p for n in what.split("|") if (p := shutil.which(n))), None)
+    else:
+        try:
+            found = importlib.import_module(what)
+        except ImportError:
+            found = None
+    if found is None:
+        msg = f"reference tool missing: {what}"
+        if CI:
+            pytest.fail(f"{msg} (CI=true: a test whose reference is missing fails)",
+                        pytrace=False)
+        pytest.skip(msg, allow_module_level=module_level)
+    return found
 
 
 @pytest.fixture(scope="session")
@@ -34,9 +69,7 @@ def robots_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def third_party_dir() -> Path:
-    if not THIRD_PARTY.is_dir():
-        pytest.skip(f"shared third-party models not found at {THIRD_PARTY}")
-    return THIRD_PARTY
+    return require(THIRD_PARTY)
 
 
 def fixed_joint(name: str, parent: str, child: str, point) -> Joint:

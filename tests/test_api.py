@@ -67,15 +67,16 @@ def test_bundled_robot_solves(name: str) -> None:
 
 def test_condensed_bounds_exact_on_2prrr() -> None:
     # Condensation is a Rayleigh-Ritz restriction of the exact model: every frequency is
-    # higher or equal; with 4 elements per link the first 6 agree within 1 % (measured:
-    # <= 0.002 %).
+    # higher or equal (theory). How close (regression check, pinflex's own numbers): the
+    # first 6 with 4 elements per link agree within 2.3e-5 (measured on wt/trust); the
+    # bound is 1e-4, was 1 %.
     robot = pinflex.load("2prrr")
     # on the mesh as given (both formulations of the same full mesh)
     ex = pinflex.modes(robot, n=10, formulation="exact", reduce=False)
     co = pinflex.modes(robot, n=10, formulation="condensed", reduce=False)
     assert co.dofs < ex.dofs
     assert np.all(co.frequencies_hz >= ex.frequencies_hz * (1 - 1e-9))
-    assert np.all(co.frequencies_hz[:6] <= ex.frequencies_hz[:6] * 1.01)
+    assert np.all(co.frequencies_hz[:6] <= ex.frequencies_hz[:6] * (1 + 1e-4))
 
 
 def test_assemble_at_user_configuration() -> None:

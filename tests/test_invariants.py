@@ -7,7 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROBOTS, THIRD_PARTY
+from conftest import ROBOTS, THIRD_PARTY, require
 
 import pinflex
 from pinflex.core.assembly import dense
@@ -103,13 +103,13 @@ GEPETTO_FLEX = {
 }
 
 
-@pytest.mark.skipif(not THIRD_PARTY.is_dir(), reason="shared third-party models absent")
 def test_gepetto_5bar_marker_spheres_spin_as_one_mechanism():
     """In 5bar_linkage the loop is closed by welding two 654-tonne spheres (inertia 163.6
     kg m^2), each on a revolute about the same axis at the tip: the weld leaves one
     zero-stiffness motion, the spheres turning together on the two coaxial revolutes. It
     carries mass (the spheres' inertia), so it is a mechanism, reported apart; the 1.3e6 kg
     that translates with the tip makes the elastic modes very low."""
+    require(THIRD_PARTY)  # skipped without ../shared; with CI=true: fails
     robot = pinflex.load(THIRD_PARTY / "5bar_linkage", flex=GEPETTO_FLEX)
     for form in ("exact", "condensed"):
         res = pinflex.modes(robot, n=10, formulation=form)
@@ -119,7 +119,8 @@ def test_gepetto_5bar_marker_spheres_spin_as_one_mechanism():
         assert set(m.bodies) == {"sphere", "sphere_2"}
         f = res.frequencies_hz
         assert np.all(np.isfinite(f)) and np.all(np.diff(f) >= 0)
-        # measured: 0.0333, 0.209, 0.606, 1.270, 2.176, then 122.9 Hz ...
+        # REGRESSION CHECK (pinflex's own output, not validation): measured 0.0333, 0.209,
+        # 0.606, 1.270, 2.176, then 122.9 Hz; the band only says "very low, then a gap"
         assert 0.02 < f[0] < 0.05 and f[4] < 3.0 < 100.0 < f[5]
     # the mechanism motion has no strain: K times it vanishes
     a = res.assembly

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import importlib.util
 import io
 import json
 import time
@@ -325,7 +326,10 @@ def test_cli_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     (["--platform", "x=0:0.1:2"], "needs --frame"),
     (["--platform", "y=5:6:2", "--frame", "platform"], "reaches no pose"),
     (["--grid", "mot1=0:0.1:2", "--frame", "platform"], "--frame goes with --platform"),
-    (["--grid", "mot1=0:0.1:2", "--scheduler", "nowhere"], "give 'local' or an address"),
+    pytest.param(["--grid", "mot1=0:0.1:2", "--scheduler", "nowhere"],
+                 "give 'local' or an address", marks=pytest.mark.skipif(
+                     importlib.util.find_spec("dask") is None,
+                     reason="dask is not installed (pinflex[dask]), like the other dask tests")),
     (["--grid", "mot1=0:0.1:2", "--plot", "m.jpg2"], "--plot"),
 ])
 def test_cli_bad_input(args: list[str], words: str, capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,8 +10,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import require  # noqa: E402
 
-ops = pytest.importorskip("openseespy.opensees")
+ops = require("openseespy.opensees", module_level=True)
 
 import opensees_models as om  # noqa: E402
 

@@ -8,9 +8,10 @@ import scipy.linalg
 import scipy.sparse
 
 import pinflex.core.reduction as red
-from pinflex.core.elements.superelement import load_superelement, read_matrix, rigid_body_modes
-from pinflex.core.reduction import craig_bampton, fine_beam, guyan, write_superelement
+from pinflex.core.elements.superelement import rigid_body_modes
+from pinflex.core.reduction import craig_bampton, fine_beam, guyan
 from pinflex.errors import AnalysisError, InputFileError, ModelError
+from pinflex.io.matrices import load_superelement, read_matrix, write_superelement
 
 # Rectangular steel section 30 x 12 mm: distinct bending planes.
 B, H = 0.030, 0.012

@@ -23,14 +23,15 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import pytest
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-ops = pytest.importorskip("openseespy.opensees")
+from conftest import require  # noqa: E402
+
+ops = require("openseespy.opensees", module_level=True)
 
 import opensees_static as oss  # noqa: E402
 from opensees_models import ROBOTS  # noqa: E402

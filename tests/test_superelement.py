@@ -9,14 +9,10 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from pinflex.core.elements.superelement import (
-    check_superelement,
-    load_superelement,
-    read_matrix,
-    rigid_body_modes,
-)
-from pinflex.core.reduction import fine_beam, guyan, write_superelement
+from pinflex.core.elements.superelement import check_superelement, rigid_body_modes
+from pinflex.core.reduction import fine_beam, guyan
 from pinflex.errors import ConfigError, InputFileError, ModelError
+from pinflex.io.matrices import load_superelement, read_matrix, write_superelement
 
 DATA = Path(__file__).parent / "data" / "superelement"
 

@@ -14,12 +14,14 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import THIRD_PARTY
+from conftest import THIRD_PARTY, require
 
 import pinflex
 
-pytestmark = pytest.mark.skipif(not THIRD_PARTY.is_dir(),
-                                reason=f"shared third-party models absent ({THIRD_PARTY})")
+
+@pytest.fixture(autouse=True)
+def _shared_models() -> None:
+    require(THIRD_PARTY)  # skipped without ../shared; with CI=true: fails
 
 RECT = '{ shape = "rectangle", width = 0.05, height = 0.02 }'
 ROD = '{ shape = "circle", radius = 0.002 }'
@@ -33,16 +35,25 @@ FLEX = {
                                   "connecting_rod2": (ROD, ["connecting_rod2", "closedloop2_A"])}),
 }
 
-# what the analysis finds (measured): mechanism count, first frequencies [Hz], exact
+# REGRESSION CHECK, not validation: pinflex's own output (exact formulation, 4 Euler
+# elements per link), copied from a run of this branch (wt/trust, 2026-12-15) at full
+# precision; no independent code has analysed these models. Mechanism counts: see below.
 EXPECTED = {
     # two coaxial revolutes on the welded 654-t marker spheres: they spin (1 mechanism);
     # 1.3e6 kg at the tip: very low first modes
-    "5bar_linkage": (1, [0.03330, 0.20869, 0.60565, 1.2701, 2.1762]),
+    "5bar_linkage": (1, [0.033295256462546705, 0.208689046139529, 0.6056515489386121,
+                         1.2701483824976287, 2.176165686975001]),
     # '3d' closure of two fixed frames: no mechanism
-    "5bar_linkage_iso3d": (0, [17.685, 20.717, 62.567, 83.107, 131.205]),
+    "5bar_linkage_iso3d": (0, [17.68549919652723, 20.717100604294245, 62.56672220635507,
+                               83.10658052894696, 131.20510057497467]),
     # three '6d' loops, each closed through two coaxial revolutes on spheres: 3 spins
-    "robot_delta": (3, [374.73, 688.58, 1679.5, 1800.9, 2387.6]),
+    "robot_delta": (3, [374.73093658236536, 688.580508785243, 1679.4976276463808,
+                        1800.9329604688644, 2387.6436035252773]),
 }
+# Tolerance of the regression check: the table was 2e-3 with 5-digit values; rerunning
+# reproduces them to round-off (cond(M) = 2e11 for the 654-t spheres), 1e-6 leaves room
+# for another BLAS.
+REGRESSION_RTOL = 1e-6
 
 
 def write_flex(path, name):
@@ -83,7 +94,7 @@ def test_loads_closes_and_solves(package):
     f = res.frequencies_hz
     assert f.size == 10 and np.all(np.isfinite(f)) and np.all(np.diff(f) >= 0) and f[0] > 0
     assert len(res.mechanisms) == n_mech
-    np.testing.assert_allclose(f[:5], first, rtol=2e-3)
+    np.testing.assert_allclose(f[:5], first, rtol=REGRESSION_RTOL)  # regression check
     co = pinflex.modes(robot, n=10, formulation="condensed").frequencies_hz
     # condensed >= exact up to round-off; the Gepetto 5-bar's 654-t spheres (cond(M) = 2e11)
     # leave mode 1 (0.0333 Hz) 3.1e-5 *below* exact (its eigen-residual is 2.7e-5)
@@ -96,7 +107,8 @@ def test_flex_given_as_a_path_to_the_original_files(tmp_path):
     robot = pinflex.load(THIRD_PARTY / "5bar_linkage_iso3d" / "robot.urdf",
                          closures=THIRD_PARTY / "5bar_linkage_iso3d" / "robot.yaml", flex=fx)
     f = pinflex.modes(robot, n=5).frequencies_hz
-    np.testing.assert_allclose(f, EXPECTED["5bar_linkage_iso3d"][1], rtol=2e-3)
+    np.testing.assert_allclose(f, EXPECTED["5bar_linkage_iso3d"][1],
+                               rtol=REGRESSION_RTOL)  # regression check
 
 
 def test_gepetto_5bar_end_rod_needs_ends(tmp_path):

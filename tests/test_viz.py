@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import THIRD_PARTY, require
 
 import pinflex
 from pinflex.errors import ConfigError, MissingExtraError
@@ -24,7 +25,7 @@ from pinflex.viz.objects import meshcat_module
 from pinflex.viz.page import RecordingWindow
 
 ROOT = Path(__file__).resolve().parents[1]
-FIVEBAR = Path("/work/shared/third_party/example-parallel-robots/robots/5bar_linkage")
+FIVEBAR = THIRD_PARTY / "5bar_linkage"  # ../shared, from the repository's location
 FIVEBAR_FLEX = """
 [materials.alu]
 E = 70e9
@@ -278,17 +279,16 @@ def test_live_server_listens_on_localhost_only() -> None:
 # ---------------------------------------------------------------- a real browser
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def _screenshot(page: Path, out: Path, ms: int) -> np.ndarray:
     from PIL import Image
 
-    assert CHROMIUM is not None
+    chromium = require("chromium|chromium-browser", program=True)
     for _ in range(2):  # the recipe sometimes writes no PNG: retry once
         with tempfile.TemporaryDirectory() as profile:
             subprocess.run(
-                [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                  "--no-first-run", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader",
                  f"--virtual-time-budget={ms}", f"--user-data-dir={profile}",
@@ -299,8 +299,8 @@ def _screenshot(page: Path, out: Path, ms: int) -> np.ndarray:
     pytest.fail(f"chromium wrote no screenshot of {page}")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs it)")
 def test_page_plays_in_headless_chromium(case, tmp_path: Path) -> None:
+    require("chromium|chromium-browser", program=True)  # CI installs it; CI=true: must exist
     import pinflex.viz as viz
     robot, res = case
     page = viz.write_html(res, 1, tmp_path / "m1.html", robot=robot, ghost=False)

@@ -8,20 +8,24 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 from collections.abc import Sequence
 
 from pinflex import __version__
+from pinflex.cli.args import Parser, count, setup_logging, stiffness_pairs
+from pinflex.cli.check import add_check_parser
 from pinflex.cli.map import add_map_parser, reduce_arg
 from pinflex.cli.view import add_view_parser
 from pinflex.errors import PinflexError
+from pinflex.io.package import MAX_POSE
 from pinflex.results import ModalResult
 
 log = logging.getLogger("pinflex")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="pinflex",
         description="Natural frequencies and modes of parallel robots with flexible links.",
     )
@@ -30,22 +34,25 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("modes", help="natural frequencies and modes at a pose")
     m.add_argument("robot", help="robot directory, URDF file, or bundled robot name")
     _pose_args(m)
-    m.add_argument("-n", type=int, default=None, help="number of modes (default: flex.toml, 10)")
+    m.add_argument("-n", type=count("-n", 1), default=None,
+                   help="number of modes (default: flex.toml, 10)")
     m.add_argument("--formulation", choices=("exact", "condensed"), default="exact")
     m.add_argument("--beam", choices=("euler", "timoshenko", "continuous"), default=None)
-    m.add_argument("--reduce", type=int, default=None, metavar="K",
+    m.add_argument("--reduce", type=count("--reduce", 0), default=None, metavar="K",
                    help="Craig-Bampton reduction of each link to its attachment nodes + K modes "
                         "(default: automatic, with an error bound per mode)")
     m.add_argument("--no-reduce", action="store_true",
                    help="analyse the full mesh as given (no automatic reduction)")
-    m.add_argument("--elements", type=int, default=None, help="elements per flexible link")
+    m.add_argument("--elements", type=count("--elements", 1), default=None,
+                   help="elements per flexible link")
     m.add_argument("--lumped", action="store_true", help="lumped beam mass")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     m.add_argument("--flex", help="flex.toml path")
     m.add_argument("--package-dir", action="append", metavar="DIR",
                    help="another package directory meshes may come from; repeatable")
     m.add_argument("--stiffness", action="append", default=[], metavar="JOINT=K",
-                   help="joint or actuator stiffness [N/m or N m/rad]; repeatable")
+                   help="joint or actuator stiffness [N/m or N m/rad] (0: free) or "
+                        "JOINT=locked; repeatable")
     m.add_argument("--json", action="store_true", help="one JSON object on stdout")
     m.add_argument("-v", "--verbose", action="store_true")
     st = sub.add_parser("stiffness", help="Cartesian stiffness of a frame at a pose")
@@ -56,19 +63,22 @@ def _parser() -> argparse.ArgumentParser:
                     "print the deflection")
     st.add_argument("--formulation", choices=("exact", "condensed"), default="exact")
     st.add_argument("--beam", choices=("euler", "timoshenko"), default=None)
-    st.add_argument("--elements", type=int, default=None)
+    st.add_argument("--elements", type=count("--elements", 1), default=None)
     st.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     st.add_argument("--flex", help="flex.toml path")
     st.add_argument("--package-dir", action="append", metavar="DIR",
                     help="another package directory meshes may come from; repeatable")
-    st.add_argument("--stiffness", action="append", default=[], metavar="JOINT=K")
+    st.add_argument("--stiffness", action="append", default=[], metavar="JOINT=K",
+                    help="JOINT=K [N/m or N m/rad] (0: free) or JOINT=locked; repeatable")
     st.add_argument("--json", action="store_true")
     se = sub.add_parser("superelement", help="reduce a flexible link to a super-element file")
     se.add_argument("robot", help="robot directory, URDF file, or bundled robot name")
     se.add_argument("--link", required=True, help="the flexible link to reduce")
     se.add_argument("--method", choices=("guyan", "craig-bampton"), default="guyan")
-    se.add_argument("--modes", type=int, default=0, help="Craig-Bampton modes kept")
-    se.add_argument("--elements", type=int, default=20, help="elements of the detailed mesh")
+    se.add_argument("--modes", type=count("--modes", 0), default=0,
+                    help="Craig-Bampton modes kept")
+    se.add_argument("--elements", type=count("--elements", 1), default=20,
+                    help="elements of the detailed mesh")
     se.add_argument("--out", required=True, help=".npz, .mtx (pair) or .pch (DMIG)")
     se.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     se.add_argument("--flex", help="flex.toml path")
@@ -77,6 +87,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("robots", help="list the bundled robots")
     add_view_parser(sub)  # pinflex view (meshcat needed only when it runs)
     add_map_parser(sub)  # pinflex map
+    add_check_parser(sub)  # pinflex check
     return p
 
 
@@ -110,6 +121,9 @@ def _pairs(text: str, what: str) -> dict[str, float]:
             out[k.strip()] = float(v)
         except ValueError:
             raise PinflexError(f"{what}: {v!r} (for {k.strip()!r}) is not a number") from None
+        if not math.isfinite(out[k.strip()]) or abs(out[k.strip()]) > MAX_POSE:
+            raise PinflexError(f"{what}: {v!r} (for {k.strip()!r}) is not a finite number of "
+                               f"at most {MAX_POSE:g} in size")
     return out
 
 
@@ -136,9 +150,7 @@ def _modes(args: argparse.Namespace) -> int:
     robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
                          package_dir=args.package_dir)
     pose = _pose(args)
-    stiff: dict[str, float] = {}
-    for s in args.stiffness:
-        stiff.update(_pairs(s, "--stiffness"))
+    stiff = stiffness_pairs(args.stiffness)
     options = pinflex.Options(formulation=args.formulation, beam=args.beam,
                               elements=args.elements, lumped=args.lumped,
                               stiffness=stiff, reduce=reduce_arg(args))  # type: ignore[arg-type]
@@ -159,9 +171,7 @@ def _stiffness(args: argparse.Namespace) -> int:
 
     robot = pinflex.load(args.robot, closures=args.closures, flex=args.flex,
                          package_dir=args.package_dir)
-    stiff: dict[str, float] = {}
-    for s in args.stiffness:
-        stiff.update(_pairs(s, "--stiffness"))
+    stiff = stiffness_pairs(args.stiffness)
     options = pinflex.Options(formulation=args.formulation, beam=args.beam,
                               elements=args.elements, stiffness=stiff)  # type: ignore[arg-type]
     st = pinflex.stiffness(robot, args.frame, pose=_pose(args),  # type: ignore[arg-type]
@@ -171,11 +181,10 @@ def _stiffness(args: argparse.Namespace) -> int:
         try:
             w = [float(v) for v in args.wrench.split(",")]
         except ValueError:
-            raise PinflexError(
-                f"--wrench {args.wrench!r}: give six numbers fx,fy,fz,mx,my,mz"
-            ) from None
-        if len(w) != 6:
-            raise PinflexError(f"--wrench {args.wrench!r}: give six numbers fx,fy,fz,mx,my,mz")
+            w = []
+        if len(w) != 6 or not all(np.isfinite(w)):
+            raise PinflexError(f"--wrench {args.wrench!r}: give six finite numbers "
+                               f"fx,fy,fz,mx,my,mz [N, N m]")
         defl = st.deflection(np.array(w))
     if args.json:
         out = st.to_dict()
@@ -200,8 +209,7 @@ def _stiffness(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``pinflex`` console script."""
     args = _parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if getattr(args, "verbose", False) else logging.WARNING,
-                        format="pinflex: %(message)s", stream=sys.stderr)
+    setup_logging(bool(getattr(args, "verbose", False)))  # "pinflex: warning: ..." lines
     try:
         if args.command == "robots":
             from pinflex.robot.bundled import bundled_robots

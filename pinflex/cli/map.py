@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from pinflex.cli.args import count
 from pinflex.errors import ConfigError, PinflexError
 from pinflex.maps.grid import parse_grid
 from pinflex.maps.mapping import map as run
@@ -55,11 +56,12 @@ def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
     m.add_argument("--frame", help="frame placed by --platform")
     m.add_argument("--pose", help="values of the actuated joints not on --grid: a pose name "
                                   "from flex.toml, or joint=value,joint=value")
-    m.add_argument("-n", type=int, default=6, help="modes per pose (default 6)")
+    m.add_argument("-n", type=count("-n", 1), default=6, help="modes per pose (default 6)")
     m.add_argument("--formulation", choices=("exact", "condensed"), default="exact")
     m.add_argument("--beam", choices=("euler", "timoshenko"), default=None)
-    m.add_argument("--elements", type=int, default=None, help="elements per flexible link")
-    m.add_argument("--reduce", type=int, default=None, metavar="K",
+    m.add_argument("--elements", type=count("--elements", 1), default=None,
+                   help="elements per flexible link")
+    m.add_argument("--reduce", type=count("--reduce", 0), default=None, metavar="K",
                    help="Craig-Bampton reduction of each link to its attachment nodes + K modes "
                         "(default: automatic, with an error bound per mode)")
     m.add_argument("--no-reduce", action="store_true",

@@ -4,8 +4,8 @@
   natural frequencies that are upper bounds of the full model's (Rayleigh-Ritz).
 - :func:`craig_bampton`: boundary DOFs plus ``n_modes`` fixed-interface modes (mass
   normalised); exact for the static response and converging quickly in frequency.
-- :func:`write_superelement`: save a reduced ``K``, ``M`` as ``.npz``, a pair of Matrix
-  Market files or a Nastran DMIG punch file, readable by :mod:`pinflex.core.elements.superelement`.
+- the writer of the reduced ``K``, ``M`` (``.npz``, ``.mtx``, DMIG) is
+  :func:`pinflex.io.matrices.write_superelement`.
 - :func:`fine_beam`: a finely discretised straight 3-D Euler-Bernoulli beam (12-DOF frame
   elements, consistent mass) between two points, the reference model used to make and test
   super-elements.
@@ -18,7 +18,6 @@ sparse) and solved against the interior-boundary coupling.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,9 +29,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from pinflex.core.elements import beam
 from pinflex.core.storage import DENSE_MAX
-from pinflex.errors import AnalysisError, InputFileError, ModelError
+from pinflex.errors import AnalysisError, ModelError
 
-__all__ = ["craig_bampton", "fine_beam", "guyan", "write_superelement"]
+__all__ = ["craig_bampton", "fine_beam", "guyan"]
 
 FloatArray = NDArray[np.float64]
 MatrixLike = Any  # dense array-like or scipy.sparse matrix/array
@@ -198,89 +197,6 @@ def craig_bampton(
     kr[: b.size, b.size :] = 0.0
     kr[b.size :, : b.size] = 0.0
     return kr, _project(m, t), t
-
-
-# --------------------------------------------------------------------------- writing
-
-
-def _dmig_field(value: float | int | str) -> str:
-    if isinstance(value, float):
-        return f"{value:16.9E}"
-    return f"{value!s:>16}"
-
-
-def _dmig_lines(name: str, a: FloatArray) -> list[str]:
-    """DMIG large-field cards of a symmetric matrix (form 6, upper triangle by columns)."""
-    n = a.shape[0]
-    n_grid = n // 6
-
-    def dof(j: int) -> tuple[int, int]:
-        if j < 6 * n_grid:
-            return j // 6 + 1, j % 6 + 1
-        return 1001 + j - 6 * n_grid, 0
-
-    lines = [f"DMIG    {name:<8}{0:>8}{6:>8}{2:>8}{0:>8}{'':>8}{'':>8}{n:>8}"]
-    for j in range(n):
-        gj, cj = dof(j)
-        rows = [i for i in range(j + 1) if a[i, j] != 0.0]
-        if not rows:
-            continue
-        lines.append(f"DMIG*   {name:<16}{gj:>16}{cj:>16}{'':>16}")
-        for i in rows:
-            gi, ci = dof(i)
-            lines.append(f"*       {gi:>16}{ci:>16}{_dmig_field(float(a[i, j]))}{'':>16}")
-    return lines
-
-
-def write_superelement(path: str | Path, K: ArrayLike, M: ArrayLike) -> str | dict[str, str]:
-    """Write a super-element's stiffness and mass matrices.
-
-    By suffix: ``.npz`` (arrays ``K`` and ``M``, exact); ``.mtx`` (two Matrix Market files
-    ``<stem>_K.mtx`` and ``<stem>_M.mtx``, symmetric storage, 17 digits); ``.pch`` (Nastran
-    DMIG punch, large field, symmetric form 6, matrices ``KAAX`` and ``MAAX``; the first
-    ``6*g`` DOFs are grids ``1..g`` components 1-6, any remaining DOFs scalar points
-    ``1001, 1002, ...``; 10 significant digits).
-
-    Args:
-        path: Output file; its suffix selects the format.
-        K: (n, n) symmetric stiffness.
-        M: (n, n) symmetric mass.
-
-    Returns:
-        The spec to pass to
-        :func:`pinflex.core.elements.superelement.load_superelement`: the file name
-        for ``.npz`` and ``.pch``, ``{"K": ..., "M": ...}`` file names for ``.mtx``, relative
-        to the output directory.
-
-    Raises:
-        InputFileError: Unknown suffix.
-        ModelError: Matrices not square or of different sizes.
-
-    """
-    p = Path(path)
-    k = _sym(np.asarray(K, dtype=float))
-    m = _sym(np.asarray(M, dtype=float))
-    if k.ndim != 2 or k.shape[0] != k.shape[1] or k.shape != m.shape:
-        raise ModelError(f"{p}: K {k.shape} and M {m.shape} must be square and of equal size")
-    suffix = p.suffix.lower()
-    if suffix == ".npz":
-        np.savez(p, K=k, M=m)
-        return p.name
-    if suffix == ".mtx":
-        names = {"K": f"{p.stem}_K.mtx", "M": f"{p.stem}_M.mtx"}
-        for key, a in (("K", k), ("M", m)):
-            scipy.io.mmwrite(
-                p.with_name(names[key]), scipy.sparse.coo_matrix(a), symmetry="symmetric",
-                precision=17,
-            )
-        return names
-    if suffix == ".pch":
-        lines = ["$ pinflex super-element (DMIG, large field, symmetric form 6)"]
-        lines += _dmig_lines("KAAX", k) + _dmig_lines("MAAX", m)
-        p.write_text("\n".join(lines) + "\n", encoding="ascii")
-        return p.name
-    raise InputFileError(f"{p}: unknown super-element format {p.suffix!r}; use .npz, .mtx or .pch")
-
 
 
 def fine_beam(

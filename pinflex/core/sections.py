@@ -10,9 +10,20 @@ for the axis convention: ``Iy`` is about local y, ``Iz`` about local z; a rectan
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pinflex.errors import ConfigError
+
+#: Accepted ranges (SI). Values outside pass no physical check and break the solver
+#: (E = 1e-308 underflows to zero-size stiffness, 1e308 overflows): they are refused.
+RANGES: dict[str, tuple[float, float]] = {
+    "modulus": (1e3, 1e13),      # E, G [Pa]: from gels (kPa) to above diamond (1.2e12)
+    "density": (1e-3, 1e6),      # rho [kg/m^3]
+    "length": (1e-6, 1e2),       # radius, width, height [m]
+    "area": (1e-12, 1e4),        # A [m^2]
+    "inertia": (1e-30, 1e8),     # Iy, Iz, J [m^4]
+    "factor": (1e-3, 1e12),      # ky, kz [-] (large: shear-rigid, the Euler limit)
+}
 
 
 @dataclass(frozen=True)
@@ -56,15 +67,16 @@ class Material:
         Raises:
             ConfigError: a value is missing, not a number, zero or negative.
         """
-        _positive(E, f"{name}.E", "[Pa]")
-        _positive(rho, f"{name}.rho", "[kg/m^3]")
+        _positive(E, f"{name}.E", "[Pa]", "modulus")
+        _positive(rho, f"{name}.rho", "[kg/m^3]", "density")
         if G is None:
             if nu is None:
                 raise ConfigError(f"{name}: give G [Pa] or nu [-] (neither is set)")
-            if not isinstance(nu, (int, float)) or not -1.0 < float(nu) <= 0.5:
+            if (isinstance(nu, bool) or not isinstance(nu, (int, float))
+                    or not -1.0 < float(nu) <= 0.5):
                 raise ConfigError(f"{name}.nu = {nu!r} is not a Poisson ratio in (-1, 0.5]")
             G = float(E) / (2.0 * (1.0 + float(nu)))
-        _positive(G, f"{name}.G", "[Pa]")
+        _positive(G, f"{name}.G", "[Pa]", "modulus")
         return Material(E=float(E), G=float(G), rho=float(rho), name=name)
 
 
@@ -81,7 +93,8 @@ class Section:
         kz: shear-area factor along local z [-].
         shape: "circle", "tube", "rectangle", "explicit" or "mesh" (cut from a mesh).
         dims: the shape's dimensions [m], e.g. (radius,) or (outer, inner) or (width, height).
-        source: where the values came from, for reports (e.g. the mesh file and stations).
+        source: where the values came from, for reports (e.g. the mesh file and stations,
+            ``"flex.toml circle r=0.03"``, ``"collision cylinder r=0.02"``).
     """
 
     A: float
@@ -117,16 +130,17 @@ class Section:
 
 def circle(radius: float, where: str = "section") -> Section:
     """Solid circular section of the given radius [m]."""
-    r = _positive(radius, f"{where}.radius", "[m]")
+    r = _positive(radius, f"{where}.radius", "[m]", "length")
     inertia = math.pi * r**4 / 4.0
     return Section(math.pi * r * r, inertia, inertia, 2.0 * inertia, shape="circle", dims=(r,))
 
 
 def tube(outer_radius: float, inner_radius: float, where: str = "section") -> Section:
     """Circular tube with outer and inner radii [m] (inner < outer)."""
-    ro = _positive(outer_radius, f"{where}.outer_radius", "[m]")
-    ri = float(inner_radius)
-    if not isinstance(inner_radius, (int, float)) or ri < 0.0 or ri >= ro:
+    ro = _positive(outer_radius, f"{where}.outer_radius", "[m]", "length")
+    ok = isinstance(inner_radius, (int, float)) and not isinstance(inner_radius, bool)
+    ri = float(inner_radius) if ok else math.nan
+    if not (0.0 <= ri < ro * (1.0 - 1e-6)):  # NaN fails too
         raise ConfigError(
             f"{where}.inner_radius = {inner_radius!r} must be >= 0 and < outer_radius = {ro}"
         )
@@ -138,8 +152,8 @@ def tube(outer_radius: float, inner_radius: float, where: str = "section") -> Se
 
 def rectangle(width: float, height: float, where: str = "section") -> Section:
     """Solid rectangle: ``width`` [m] along local y, ``height`` [m] along local z."""
-    b = _positive(width, f"{where}.width", "[m]")
-    h = _positive(height, f"{where}.height", "[m]")
+    b = _positive(width, f"{where}.width", "[m]", "length")
+    h = _positive(height, f"{where}.height", "[m]", "length")
     long, short = max(b, h), min(b, h)
     J = long * short**3 * (1.0 / 3.0 - 0.21 * short / long * (1.0 - short**4 / (12.0 * long**4)))
     return Section(
@@ -157,15 +171,27 @@ def explicit(
     where: str = "section",
 ) -> Section:
     """A section given by its properties [m^2, m^4] and optional shear factors [-]."""
-    vals = [_positive(v, f"{where}.{k}", u) for k, v, u in
-            (("A", A, "[m^2]"), ("Iy", Iy, "[m^4]"), ("Iz", Iz, "[m^4]"), ("J", J, "[m^4]"))]
+    vals = [_positive(v, f"{where}.{k}", u, r) for k, v, u, r in
+            (("A", A, "[m^2]", "area"), ("Iy", Iy, "[m^4]", "inertia"),
+             ("Iz", Iz, "[m^4]", "inertia"), ("J", J, "[m^4]", "inertia"))]
     for key, k in (("ky", ky), ("kz", kz)):
         if k is not None:
-            _positive(k, f"{where}.{key}", "[-]")
+            _positive(k, f"{where}.{key}", "[-]", "factor")
     return Section(vals[0], vals[1], vals[2], vals[3], ky=ky, kz=kz, shape="explicit")
 
 
 SHAPES = ("circle", "tube", "rectangle")
+
+
+def describe(sec: Section, origin: str) -> Section:
+    """``sec`` with its :attr:`Section.source`: ``origin`` then the shape and dimensions."""
+    names = {"circle": ("r",), "tube": ("ro", "ri"), "rectangle": ("width", "height")}
+    if sec.shape in names:
+        dims = " ".join(f"{k}={v:.6g}" for k, v in zip(names[sec.shape], sec.dims, strict=False))
+        text = f"{origin} {sec.shape} {dims}"
+    else:
+        text = f"{origin} explicit A Iy Iz J"
+    return replace(sec, source=text)
 
 
 def section_from_dict(spec: dict[str, object], where: str) -> Section:
@@ -190,13 +216,13 @@ def section_from_dict(spec: dict[str, object], where: str) -> Section:
                 f"{where}: missing {', '.join(missing)} (give shape = "
                 f"{' | '.join(SHAPES)} or the explicit values A, Iy, Iz, J)"
             )
-        return explicit(
+        return describe(explicit(
             spec["A"], spec["Iy"], spec["Iz"], spec["J"],  # type: ignore[arg-type]
             spec.get("ky"), spec.get("kz"), where=where,  # type: ignore[arg-type]
-        )
+        ), _file_of(where))
     needs = {"circle": ("radius",), "tube": ("outer_radius", "inner_radius"),
              "rectangle": ("width", "height")}
-    if shape not in needs:
+    if not isinstance(shape, str) or shape not in needs:
         raise ConfigError(f"{where}.shape = {shape!r} is unknown; valid: {', '.join(SHAPES)}")
     _known_keys(spec, {"shape", *needs[str(shape)], "ky", "kz"}, where)
     for key in needs[str(shape)]:
@@ -206,10 +232,18 @@ def section_from_dict(spec: dict[str, object], where: str) -> Section:
     build = {"circle": circle, "tube": tube, "rectangle": rectangle}[str(shape)]
     sec = build(*args, where=where)  # type: ignore[operator]
     if "ky" in spec or "kz" in spec:
-        from dataclasses import replace
+        ky, kz = (None if spec.get(k) is None
+                  else _positive(spec[k], f"{where}.{k}", "[-]", "factor")
+                  for k in ("ky", "kz"))
+        sec = replace(sec, ky=ky if ky is not None else sec.ky,
+                      kz=kz if kz is not None else sec.kz)
+    return describe(sec, _file_of(where))
 
-        sec = replace(sec, ky=spec.get("ky", sec.ky), kz=spec.get("kz", sec.kz))
-    return sec
+
+def _file_of(where: str) -> str:
+    """The file part of a message prefix ``"path/flex.toml: links.x.section"``."""
+    head = where.split(": ", 1)[0] if ": " in where else "flex"
+    return head.replace("\\", "/").rsplit("/", 1)[-1]
 
 
 def _known_keys(spec: dict[str, object], allowed: set[str], where: str) -> None:
@@ -220,10 +254,15 @@ def _known_keys(spec: dict[str, object], allowed: set[str], where: str) -> None:
         )
 
 
-def _positive(value: object, where: str, unit: str) -> float:
+def _positive(value: object, where: str, unit: str, kind: str | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where} = {value!r} is not a number {unit}")
     v = float(value)
     if not math.isfinite(v) or v <= 0.0:
         raise ConfigError(f"{where} = {value!r} must be > 0 {unit}")
+    if kind is not None:
+        lo, hi = RANGES[kind]
+        if not lo <= v <= hi:
+            raise ConfigError(f"{where} = {value!r} is outside the accepted range "
+                              f"{lo:g} to {hi:g} {unit}")
     return v

@@ -6,21 +6,22 @@ their form is checked. Every error names the file and the key.
 
 from __future__ import annotations
 
-import sys
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from pinflex.core.sections import Material, Section, section_from_dict
-from pinflex.errors import ConfigError, InputFileError
+from pinflex.errors import ConfigError
+from pinflex.io.text import parse_toml, parse_yaml
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
+LOCKED = "locked"
+#: Largest number of elements per link (and modes) accepted from flex.toml.
+MAX_COUNT = 10_000
+#: Largest joint stiffness [N/m or N m/rad]; a rigid joint is "locked".
+MAX_STIFFNESS = 1e14
+#: Largest joint value of a pose [m or rad].
+MAX_POSE = 1e4
 BEAMS = ("euler", "timoshenko", "continuous", "superelement")
 MASS = ("beam", "urdf")
 CLOSURE_TYPES = ("6d", "3d")
@@ -80,8 +81,10 @@ class FlexConfig:
         beam: default element kind.
         elements: default elements per link.
         links: link name -> spec.
-        actuators: actuated joint -> stiffness [N/m or N m/rad], 0 for locked.
-        joint_stiffness: passive joint -> stiffness.
+        actuators: joint -> stiffness [N/m or N m/rad] or ``"locked"``; 0 means no
+            stiffness (the joint is free). Any moving joint may be listed: it is then
+            actuated (held at the pose's value) as well as the ``name_mot`` joints.
+        joint_stiffness: passive joint -> stiffness [N/m or N m/rad] or ``"locked"``.
         poses: pose name -> {joint: value [m or rad]}.
         pose: default pose name, or None.
         modes: default number of modes.
@@ -94,8 +97,8 @@ class FlexConfig:
     beam: str = "euler"
     elements: int = 4
     links: dict[str, LinkSpec] = field(default_factory=dict)
-    actuators: dict[str, float] = field(default_factory=dict)
-    joint_stiffness: dict[str, float] = field(default_factory=dict)
+    actuators: dict[str, float | str] = field(default_factory=dict)
+    joint_stiffness: dict[str, float | str] = field(default_factory=dict)
     poses: dict[str, dict[str, float]] = field(default_factory=dict)
     pose: str | None = None
     modes: int = 10
@@ -112,21 +115,17 @@ def read_closures(path: Path | None) -> Closures:
     """
     if path is None:
         return Closures()
-    if not path.is_file():
-        raise InputFileError(f"{path}: closures file not found")
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        line = str(exc).splitlines()[0]
-        raise InputFileError(f"{path}: not valid YAML ({line})") from exc
+    data = parse_yaml(path, "closures file")
+    if data is None:
+        data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping with closed_loop, type, name_mot")
-    loops = data.get("closed_loop") or []
-    types = data.get("type") or []
-    if not isinstance(loops, list) or any(
-        not isinstance(p, (list, tuple)) or len(p) != 2 for p in loops
-    ):
-        raise ConfigError(f"{path}: closed_loop must be a list of [frameA, frameB] pairs")
+    loops = _list(data, "closed_loop", path)
+    types = _list(data, "type", path)
+    if any(not isinstance(p, (list, tuple)) or len(p) != 2
+           or not all(isinstance(n, str) and n for n in p) for p in loops):
+        raise ConfigError(f"{path}: closed_loop must be a list of [frameA, frameB] pairs of "
+                          f"frame names")
     if len(types) != len(loops):
         raise ConfigError(
             f"{path}: closed_loop has {len(loops)} pairs but type has {len(types)} entries"
@@ -138,10 +137,16 @@ def read_closures(path: Path | None) -> Closures:
             raise ConfigError(
                 f"{path}: type {t!r} of closure [{a}, {b}] is unknown; valid: 6d, 3d"
             )
+        if a == b:
+            raise ConfigError(f"{path}: closure [{a}, {b}] joins frame {a!r} to itself; "
+                              f"a closure joins two different frames")
         pairs.append((str(a), str(b), t))
-    mot = data.get("name_mot") or []
-    names = data.get("joint_name") or []
-    jtypes = data.get("joint_type") or []
+    mot = _list(data, "name_mot", path)
+    names = _list(data, "joint_name", path)
+    jtypes = _list(data, "joint_type", path)
+    for key, vals in (("name_mot", mot), ("joint_name", names), ("joint_type", jtypes)):
+        if not all(isinstance(v, str) and v for v in vals):
+            raise ConfigError(f"{path}: {key} must be a list of names")
     if len(names) != len(jtypes):
         raise ConfigError(f"{path}: joint_name and joint_type have different lengths")
     return Closures(
@@ -152,9 +157,20 @@ def read_closures(path: Path | None) -> Closures:
     )
 
 
+def _list(data: dict[Any, Any], key: str, path: Path) -> list[Any]:
+    v = data.get(key)
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise ConfigError(f"{path}: {key} = {v!r} must be a list")
+    return v
+
+
 def _number(value: Any, where: str, positive: bool = False, integer: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where} = {value!r} is not a number")
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} = {value!r} must be a finite number")
     if integer and int(value) != value:
         raise ConfigError(f"{where} = {value!r} is not a whole number")
     if positive and value <= 0:
@@ -189,12 +205,7 @@ def read_flex(source: Path | dict[str, Any] | None) -> FlexConfig:
     if isinstance(source, dict):
         data, name, base = source, "flex", Path(".")
     else:
-        if not source.is_file():
-            raise InputFileError(f"{source}: flex file not found")
-        try:
-            data = tomllib.loads(source.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise InputFileError(f"{source}: not valid TOML ({exc})") from exc
+        data = parse_toml(source, "flex file")
         name, base = str(source), source.parent
     known = {"materials", "defaults", "links", "actuators", "joints", "poses", "analysis"}
     for k in data:
@@ -217,31 +228,34 @@ def read_flex(source: Path | dict[str, Any] | None) -> FlexConfig:
     if bad:
         raise ConfigError(f"{name}: defaults.{bad[0]} is unknown; valid: material, beam, elements")
     default_material = d.get("material")
-    if default_material is not None and default_material not in materials:
+    if default_material is not None and (not isinstance(default_material, str)
+                                         or default_material not in materials):
         raise ConfigError(
             f"{name}: defaults.material = {default_material!r} is not in [materials] "
             f"(defined: {', '.join(materials) or 'none'})"
         )
     beam = _choice(d.get("beam", "euler"), BEAMS, f"{name}: defaults.beam")
-    elements = int(_number(d.get("elements", 4), f"{name}: defaults.elements", True, True))
+    elements = _count(d.get("elements", 4), f"{name}: defaults.elements")
     links = {}
     for lname, spec in _table(data, "links", name).items():
         links[lname] = _link(lname, spec, name, materials, default_material)
-    actuators = {}
+    actuators: dict[str, float | str] = {}
     for jn, v in _table(data, "actuators", name).items():
         w = f"{name}: actuators.{jn}"
-        if v == "locked":
-            actuators[jn] = 0.0
+        if v == LOCKED:
+            actuators[jn] = LOCKED
         elif isinstance(v, dict) and set(v) == {"stiffness"}:
-            actuators[jn] = _number(v["stiffness"], w + ".stiffness", positive=True)
+            actuators[jn] = _stiffness(v["stiffness"], w + ".stiffness")
         else:
-            raise ConfigError(f'{w} = {v!r}: give "locked" or {{ stiffness = K }}')
-    joints = {}
+            raise ConfigError(f'{w} = {v!r}: give "locked" or {{ stiffness = K }} '
+                              f'[N/m or N m/rad, 0: free]')
+    joints: dict[str, float | str] = {}
     for jn, v in _table(data, "joints", name).items():
         w = f"{name}: joints.{jn}"
         if not isinstance(v, dict) or set(v) != {"stiffness"}:
-            raise ConfigError(f"{w}: give {{ stiffness = K }} [N/m or N m/rad]")
-        joints[jn] = _number(v["stiffness"], w + ".stiffness", positive=True)
+            raise ConfigError(f'{w}: give {{ stiffness = K }} [N/m or N m/rad] or '
+                              f'{{ stiffness = "locked" }}')
+        joints[jn] = _stiffness(v["stiffness"], w + ".stiffness")
     poses = {}
     for pn, v in _table(data, "poses", name).items():
         if not isinstance(v, dict):
@@ -254,12 +268,12 @@ def read_flex(source: Path | dict[str, Any] | None) -> FlexConfig:
     if bad:
         raise ConfigError(f"{name}: analysis.{bad[0]} is unknown; valid: pose, modes")
     pose = a.get("pose")
-    if pose is not None and pose not in poses:
+    if pose is not None and (not isinstance(pose, str) or pose not in poses):
         raise ConfigError(
             f"{name}: analysis.pose = {pose!r} is not in [poses] "
             f"(defined: {', '.join(poses) or 'none'})"
         )
-    modes = int(_number(a.get("modes", 10), f"{name}: analysis.modes", True, True))
+    modes = _count(a.get("modes", 10), f"{name}: analysis.modes")
     return FlexConfig(materials, default_material, beam, elements, links, actuators, joints,
                       poses, pose, modes, name, base)
 
@@ -267,7 +281,29 @@ def read_flex(source: Path | dict[str, Any] | None) -> FlexConfig:
 def _signed(x: Any, where: str) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise ConfigError(f"{where} = {x!r} is not a number [m or rad]")
+    if not math.isfinite(x) or abs(x) > MAX_POSE:
+        raise ConfigError(f"{where} = {x!r} must be a finite number of at most {MAX_POSE:g} "
+                          f"in size [m or rad]")
     return float(x)
+
+
+def _stiffness(x: Any, where: str) -> float | str:
+    """A joint stiffness: a finite number >= 0 [N/m or N m/rad] (0: free) or "locked"."""
+    if x == LOCKED:
+        return LOCKED
+    if (isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
+            or not 0 <= x <= MAX_STIFFNESS):
+        raise ConfigError(f'{where} = {x!r} must be a number from 0 (no stiffness: the joint is '
+                          f'free) to {MAX_STIFFNESS:g} [N/m or N m/rad], or "locked"')
+    return float(x)
+
+
+def _count(x: Any, where: str) -> int:
+    """A whole number in 1..MAX_COUNT."""
+    n = int(_number(x, where, True, True))
+    if n > MAX_COUNT:
+        raise ConfigError(f"{where} = {x!r} is more than {MAX_COUNT}")
+    return n
 
 
 LINK_KEYS = ("rigid", "section", "material", "beam", "elements", "ends", "mass", "superelement")
@@ -282,7 +318,10 @@ def _link(
     bad = sorted(set(spec) - set(LINK_KEYS))
     if bad:
         raise ConfigError(f"{w}: unknown key {bad[0]!r}; valid: {', '.join(LINK_KEYS)}")
-    if spec.get("rigid") is True:
+    rigid = spec.get("rigid", False)
+    if not isinstance(rigid, bool):
+        raise ConfigError(f"{w}.rigid = {rigid!r} must be true or false")
+    if rigid:
         return LinkSpec(lname, rigid=True)
     beam = spec.get("beam")
     if beam is not None:
@@ -302,6 +341,8 @@ def _link(
     else:
         raise ConfigError(f'{w}.section = {sec_spec!r}: give a table or "auto"')
     mat = spec.get("material", default)
+    if mat is not None and not isinstance(mat, str):
+        raise ConfigError(f"{w}.material = {mat!r} must be a material name of [materials]")
     if mat is None and beam == "superelement":
         pass
     elif mat is None:
@@ -319,7 +360,14 @@ def _link(
         ends = (ends[0], ends[1])
     elements = spec.get("elements")
     if elements is not None:
-        elements = int(_number(elements, f"{w}.elements", True, True))
+        elements = _count(elements, f"{w}.elements")
     mass = _choice(spec.get("mass", "beam"), MASS, f"{w}.mass")
-    return LinkSpec(lname, False, section, mat, beam, elements, ends, mass,
-                    spec.get("superelement"))
+    se = spec.get("superelement")
+    if se is not None and not (
+        (isinstance(se, str) and se)
+        or (isinstance(se, dict) and {"K", "M"} <= set(se) <= {"K", "M", "K_name", "M_name"}
+            and all(isinstance(v, str) and v for v in se.values()))
+    ):
+        raise ConfigError(f'{w}.superelement = {se!r}: give a file name ("link.npz") or '
+                          f'{{ K = "K.mtx", M = "M.mtx" }}')
+    return LinkSpec(lname, False, section, mat, beam, elements, ends, mass, se)

@@ -8,6 +8,7 @@ remaining gap is checked; a closure that cannot be closed is an error naming the
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import cast
@@ -17,9 +18,11 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.errors import ClosureError, ConfigError
+from pinflex.io.package import MAX_POSE
 from pinflex.robot.robot import Robot
 
 FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
 
 GAP_TOL = 1e-7  # [m] and [rad]
 
@@ -48,6 +51,11 @@ class Target:
             raise ConfigError(
                 f"target of frame {self.frame!r}: {bad[0]!r} is not one of {', '.join(TARGET_KEYS)}"
             )
+        for k, v in self.values.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                    or not np.isfinite(v) or abs(v) > MAX_POSE:
+                raise ConfigError(f"target of frame {self.frame!r}: {k} = {v!r} must be a "
+                                  f"finite number [m or rad]")
         if not self.values:
             raise ConfigError(f"target of frame {self.frame!r}: give at least one of "
                               f"{', '.join(TARGET_KEYS)}")
@@ -61,7 +69,7 @@ class Pose:
         name: pose name ("default" when none was given, "custom" for a dict).
         q: (nq,) Pinocchio configuration.
         actuated: actuated joint values [m or rad].
-        gap: largest remaining closure gap [m or rad].
+        gap: largest remaining closure gap [m] (a rotation gap times the robot's size).
     """
 
     name: str
@@ -97,6 +105,11 @@ def pose_values(robot: Robot, pose: str | Mapping[str, float] | Target | None
             raise ConfigError(
                 f"pose: {k!r} is not an actuated joint (name_mot: {', '.join(robot.actuated)})"
             )
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+            raise ConfigError(f"pose: {k} = {v!r} is not a number [m or rad]")
+        if not np.isfinite(v) or abs(v) > MAX_POSE:
+            raise ConfigError(f"pose: {k} = {v!r} must be a finite number of at most "
+                              f"{MAX_POSE:g} in size [m or rad]")
         vals[k] = float(v)
     return "custom", vals
 
@@ -196,11 +209,17 @@ def solve_pose(
     if target is not None:
         robot.frame_id(target.frame, "target")
     held = np.zeros(model.nv, dtype=bool)
+    neutral = pin.neutral(model)
     for jn in ([] if target is not None else robot.actuated):
         jid = robot.joint_id(jn)
-        if jn in vals:
-            _set_joint(model, q, jid, vals[jn])
         j = model.joints[jid]
+        # An actuator the pose does not name is at its default (0, the URDF zero), never
+        # at whatever a warm start (q0) left it.
+        if jn in vals or j.nq <= 2:
+            _set_joint(model, q, jid, vals.get(jn, 0.0))
+            vals.setdefault(jn, 0.0)
+        else:
+            q[j.idx_q : j.idx_q + j.nq] = neutral[j.idx_q : j.idx_q + j.nq]
         held[j.idx_v : j.idx_v + j.nv] = True
     data = model.createData()
     free = ~held
@@ -213,7 +232,8 @@ def solve_pose(
     w = _weights(robot, scale, target)
     cost = float(np.sum((w * r) ** 2))
     for _ in range(max_iter):
-        if r.size == 0 or np.max(np.abs(r)) < 1e-12 * max(1.0, scale):
+        # converged when every residual, rotations times the robot's size [m], is tiny
+        if r.size == 0 or np.max(np.abs(w * r)) < 1e-12 * max(1.0, scale):
             break
         if J is None:
             break
@@ -235,8 +255,9 @@ def solve_pose(
                 break
         if lam > 1e12:
             break
-    worst = max(gaps, key=lambda g: max(g[1], g[2]), default=("", 0.0, 0.0))
-    gap = max(worst[1], worst[2])
+    # gaps compared in metres: a rotation gap [rad] times the robot's size [m]
+    worst = max(gaps, key=lambda g: max(g[1], scale * g[2]), default=("", 0.0, 0.0))
+    gap = max(worst[1], scale * worst[2])
     if gap > GAP_TOL * max(1.0, scale) and worst[0].startswith("target"):
         raise ClosureError(
             f"{worst[0]} cannot be reached: remaining error {worst[1]:.3g} m, {worst[2]:.3g} rad "

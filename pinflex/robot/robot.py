@@ -20,6 +20,7 @@ from pinflex.errors import ConfigError, InputFileError, ModelError
 from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
 from pinflex.io.urdf import UrdfInfo, read_urdf
 from pinflex.robot.quiet import build_model
+from pinflex.robot.sizes import check_links
 
 log = logging.getLogger(__name__)
 
@@ -58,8 +59,9 @@ class Robot:
 
     @property
     def actuated(self) -> tuple[str, ...]:
-        """Names of the actuated joints."""
-        return self.closures.actuated
+        """Names of the actuated joints: robot.yaml's name_mot, then flex.toml's [actuators]."""
+        extra = tuple(j for j in self.flex.actuators if j not in self.closures.actuated)
+        return self.closures.actuated + extra
 
     def joint_id(self, name: str) -> int:
         """Pinocchio joint index of a (non-fixed) URDF joint."""
@@ -93,14 +95,17 @@ def _resolve(
 ) -> tuple[Path, Path | None, Path | dict | None, str, Path]:
     if path.is_dir():
         urdf = path / "robot.urdf"
-        if not urdf.is_file():
+        if not urdf.exists():
             cands = sorted(path.glob("*.urdf"))
             if len(cands) != 1:
                 raise InputFileError(f"{path}: no robot.urdf in this directory")
             urdf = cands[0]
-        if closures is None and (path / "robot.yaml").is_file():
+        if urdf.is_dir():
+            raise InputFileError(f"{urdf}: is a directory; expected the URDF file")
+        # present but not a file (a directory): read_* say so, never "absent"
+        if closures is None and (path / "robot.yaml").exists():
             closures = path / "robot.yaml"
-        if flex is None and (path / "flex.toml").is_file():
+        if flex is None and (path / "flex.toml").exists():
             flex = path / "flex.toml"
         return urdf, closures, flex, path.name, path
     if not path.exists():
@@ -167,6 +172,7 @@ def load(
     )
     extra = ([package_dir] if isinstance(package_dir, (str, Path)) else list(package_dir or []))
     info = read_urdf(urdf_path, pkg, extra)
+    check_links(len(info.links), str(urdf_path))  # before Pinocchio allocates the model
     fx = read_flex(flex_src)
     cl = read_closures(cl_path) if given is None else Closures((), tuple(fx.actuators), {},
                                                                f"{urdf_path}: closures")
@@ -250,25 +256,25 @@ def _check_names(r: Robot) -> None:
             raise ConfigError(
                 f"{fx.source}: links.{ln} is the root link (the ground): it cannot be flexible"
             )
-    for jn in fx.actuators:
-        if jn not in cl.actuated:
+    for jn in fx.actuators:  # any moving joint may be listed (a serial robot: no robot.yaml)
+        if jn not in moving:
             raise ConfigError(
-                f"{fx.source}: actuators.{jn} is not an actuated joint "
-                f"(name_mot: {', '.join(cl.actuated) or 'none'})"
+                f"{fx.source}: actuators.{jn}: no moving joint {jn!r} in {r.urdf.path.name} "
+                f"(moving joints: {', '.join(moving[:10]) or 'none'})"
             )
     for jn in fx.joint_stiffness:
         if jn not in moving:
             raise ConfigError(
                 f"{fx.source}: joints.{jn}: no moving joint {jn!r} in {r.urdf.path.name}"
             )
-        if jn in cl.actuated:
+        if jn in r.actuated:
             raise ConfigError(f"{fx.source}: joints.{jn} is actuated: set it under [actuators]")
     for pn, vals in fx.poses.items():
         for jn in vals:
-            if jn not in cl.actuated:
+            if jn not in r.actuated:
                 raise ConfigError(
                     f"{fx.source}: poses.{pn}.{jn} is not an actuated joint "
-                    f"(name_mot: {', '.join(cl.actuated) or 'none'})"
+                    f"(name_mot or [actuators]: {', '.join(r.actuated) or 'none'})"
                 )
 
 

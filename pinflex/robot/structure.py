@@ -30,11 +30,12 @@ from pinflex.core.elements.beam import local_axes
 from pinflex.core.inertia import Inertia
 from pinflex.core.joints import offset_rows
 from pinflex.core.reduction import craig_bampton
-from pinflex.core.sections import Material, Section, circle, rectangle
+from pinflex.core.sections import Material, Section, circle, describe, rectangle
 from pinflex.core.structure import GROUND, Attachment, Beam, Closure, Joint, RigidBody, Structure
 from pinflex.errors import ConfigError, ModelError
 from pinflex.options import AUTO, LOCKED, Options
 from pinflex.robot.robot import Robot
+from pinflex.robot.sizes import check_link_memory
 
 log = logging.getLogger(__name__)
 
@@ -207,9 +208,9 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
             Jc = offset_rows(p, data.J[:, jm.idx_v : jm.idx_v + jm.nv])
             if m in robot.actuated:
                 actuated = True
-                k = extra.get(m, fx.actuators.get(m, 0.0))
-                if k == 0.0 or k == LOCKED:
-                    continue  # locked
+                k = extra.get(m, fx.actuators.get(m, LOCKED))  # locked unless given
+                if k == LOCKED:
+                    continue  # 0 is no stiffness (free), never locked
             else:
                 k = extra.get(m, fx.joint_stiffness.get(m, 0.0))
                 if k == LOCKED:
@@ -234,8 +235,9 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
             if gg != g or li.mass <= 0.0:
                 continue
             Mf = oMf[ln]
-            if Mf is None:
-                continue
+            if Mf is None:  # never drop a mass silently
+                raise ModelError(f"{info.path.name}: link {ln!r} carries {li.mass:g} kg but has no "
+                                 f"frame in the Pinocchio model: its mass cannot be placed")
             R, t = Mf.rotation, Mf.translation
             parts.append(Inertia(ln, li.mass, R @ li.com + t, R @ li.inertia @ R.T))
         rigid.append(RigidBody(g, cast(pin.SE3, oMf[g]).translation.copy(), tuple(parts)))
@@ -340,13 +342,15 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
         k = max(1, int(round(n_el * (b - a) / L)))
         stations += list(np.linspace(a, b, k + 1)[1:])
     nodes = ends[0][None, :] + np.array(stations)[:, None] * axis[None, :]
+    check_link_memory(6 * len(stations), where)  # before the link's matrices are built
     z_ref, x_ref = M.rotation[:, 2].copy(), M.rotation[:, 0].copy()
     if theory == "superelement":
         return _superelement(robot, ln, M, ends, brk, where)
     kind = "elements"
     if theory == "continuous":
         kind = "continuous"
-        theory = "timoshenko" if spec.beam == "timoshenko" else "euler"
+        # the element theory of a continuous link: the link's, else [defaults]', else Euler
+        theory = next((t for t in (spec.beam, fx.beam) if t in ("euler", "timoshenko")), "euler")
     if theory not in ("euler", "timoshenko"):
         raise ConfigError(
             f"{where}: beam = {theory!r} is unknown; valid: euler, timoshenko, continuous, "
@@ -438,7 +442,8 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
 def _superelement(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], brk: list[float],
                   where: str) -> Beam:
     """A link whose 12x12 K and M come from a file, in the link's URDF frame."""
-    from pinflex.core.elements.superelement import check_superelement, load_superelement
+    from pinflex.core.elements.superelement import check_superelement
+    from pinflex.io.matrices import load_superelement
 
     spec = robot.flex.links[ln]
     if len(brk) > 2:
@@ -485,14 +490,15 @@ def _auto_section(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], z_r
         return _mesh_section(robot, ln, M, ends, z_ref, x_ref, where, mids or [], nu)
     kind, size, H = col
     if kind == "cylinder":
-        return (replace(circle(size[0], where=f"{where}.section (auto, collision cylinder)"),
-                        source="collision cylinder"),)
+        return (describe(circle(size[0], where=f"{where}.section (auto, collision cylinder)"),
+                         "collision cylinder"),)
     if kind == "box":
         R = local_axes(ends[0][None], ends[1][None], np.stack([z_ref, x_ref])[None])[0]
         axes_world = M.rotation @ H[:3, :3]
         ext = [float(np.sum(np.abs(R[k] @ axes_world) * np.array(size))) for k in (1, 2)]
-        return (replace(rectangle(ext[0], ext[1], where=f"{where}.section (auto, collision box)"),
-                        source="collision box"),)
+        return (describe(rectangle(ext[0], ext[1],
+                                   where=f"{where}.section (auto, collision box)"),
+                         "collision box"),)
     raise ConfigError(
         f'{where}: section = "auto" needs a collision cylinder, box or mesh; the link has a '
         f"{kind}: give the section explicitly"

@@ -15,8 +15,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import beam_axes, local_link_matrices
-from pinflex.core.reduction import craig_bampton, guyan, write_superelement
+from pinflex.core.reduction import craig_bampton, guyan
 from pinflex.errors import ConfigError, ModelError
+from pinflex.io.matrices import write_superelement
+from pinflex.options import check_count
 from pinflex.robot.pose import solve_pose
 from pinflex.robot.robot import Robot
 from pinflex.robot.structure import Options, structure_at
@@ -45,6 +47,8 @@ def link_superelement(
         ConfigError: unknown method or link; ModelError: the link has attachments between
             its ends (a super-element has two nodes).
     """
+    check_count(elements, "elements", 1)  # before anything is written
+    check_count(modes, "modes", 0)
     if method not in METHODS:
         raise ConfigError(f"method {method!r} is unknown; valid: {', '.join(METHODS)}")
     spec = robot.flex.links.get(link)

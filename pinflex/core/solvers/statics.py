@@ -56,6 +56,9 @@ class Stiffness:
             AnalysisError: the wrench works on a zero-stiffness motion (no static answer).
         """
         w = np.asarray(wrench, dtype=float).reshape(6)
+        if not np.all(np.isfinite(w)):
+            raise AnalysisError(f"frame {self.frame!r}: the wrench {w.tolist()} must be six "
+                                f"finite numbers [N, N m]")
         V = self.free_directions
         if V.size and np.linalg.norm(V.T @ w) > 1e-9 * max(float(np.linalg.norm(w)), 1e-300):
             raise AnalysisError(
@@ -76,7 +79,8 @@ class Stiffness:
 
 
 def frame_stiffness(
-    a: Assembly, att: Attachment, R: FloatArray, X: FloatArray | None = None
+    a: Assembly, att: Attachment, R: FloatArray, X: FloatArray | None = None,
+    what: str = "the frame",
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Stiffness, compliance and free directions of a point of a body, in axes ``R``.
 
@@ -86,9 +90,14 @@ def frame_stiffness(
         R: (3, 3) the frame's axes in world coordinates (columns).
         X: optional (6, 6) map from the point's displacements (world axes) to the
             coordinates wanted instead of frame axes (e.g. a motion at another point).
+        what: the frame as messages name it, e.g. ``"frame 'platform'"``.
 
     Returns:
         stiffness (6, 6), compliance (6, 6) and free directions (6, r), in frame axes.
+
+    Raises:
+        AnalysisError: the frame does not move (on the ground, or on a body held by locked
+            joints only) in some direction: its stiffness is infinite there.
     """
     R6 = np.zeros((6, 6))
     R6[:3, :3] = R6[3:, 3:] = R
@@ -116,7 +125,15 @@ def frame_stiffness(
     X = sla.cho_solve(c, P.T @ U)
     CU = U.T @ P @ X
     CU = 0.5 * (CU + CU.T)
-    Kc = U @ np.linalg.solve(CU, U.T)
+    if CU.size and not np.any(CU):
+        raise AnalysisError(f"{what} does not move (it is on the ground, or on a body held by "
+                            f"locked joints only): its stiffness is infinite")
+    try:
+        cu = sla.cho_factor(CU)
+    except np.linalg.LinAlgError:
+        raise AnalysisError(f"{what} does not move in some direction (held by the ground or "
+                            f"locked joints only): its stiffness is infinite there") from None
+    Kc = U @ sla.cho_solve(cu, U.T)
     Kc = 0.5 * (Kc + Kc.T)
     Cc = U @ CU @ U.T
     if V.size:
@@ -124,15 +141,49 @@ def frame_stiffness(
     return Kc, Cc, V
 
 
-def principal(C_block: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Principal stiffnesses (1 / eigenvalues of a 3x3 compliance block) and directions."""
-    if not np.all(np.isfinite(C_block)):
-        Cf = np.where(np.isfinite(C_block), C_block, 0.0)
-        w, V = np.linalg.eigh(Cf)
-        inf_dirs = ~np.isfinite(np.diag(C_block))
-        k = np.where(w > 0, 1.0 / np.where(w > 0, w, 1.0), np.inf)
-        if np.any(inf_dirs):
-            k = np.where(np.abs(V[inf_dirs].sum(0)) > 1e-9, 0.0, k)
-        return k, V
-    w, V = np.linalg.eigh(0.5 * (C_block + C_block.T))
-    return 1.0 / w, V
+def principal(C_block: FloatArray, free: FloatArray | None = None
+              ) -> tuple[FloatArray, FloatArray]:
+    """Principal stiffnesses of a 3x3 compliance block and their directions.
+
+    Forces (or moments) that work on a zero-stiffness motion meet no stiffness: along the
+    span of ``free`` the principal stiffness is 0, whatever the directions' axes; on the
+    orthogonal complement it is 1 / the eigenvalues of the finite compliance there. A
+    direction of zero compliance (held rigidly) has infinite stiffness.
+
+    Args:
+        C_block: (3, 3) compliance block [m/N or rad/(N m)]; entries along free directions
+            may be ``inf`` (they are not used when ``free`` is given).
+        free: (3, r) this block's part of the frame's free directions, or None: then the
+            free directions are taken as the axes whose diagonal entry is ``inf``.
+
+    Returns:
+        stiffness (3,) [N/m or N m/rad], in order of increasing compliance, and the
+        directions (3, 3) as columns.
+
+    Raises:
+        AnalysisError: the finite compliance has a negative eigenvalue (an indefinite
+            stiffness: no physical principal stiffness exists).
+    """
+    C = np.asarray(C_block, dtype=float)
+    if free is None:
+        free = np.eye(3)[:, ~np.isfinite(np.diag(C))]
+    C = np.where(np.isfinite(C), C, 0.0)
+    C = 0.5 * (C + C.T)
+    Q = sla.orth(free) if free.size else np.zeros((3, 0))
+    W = sla.null_space(Q.T) if Q.shape[1] else np.eye(3)
+    if W.shape[1] == 0:
+        return np.zeros(3), Q
+    w, E = np.linalg.eigh(W.T @ C @ W)
+    scale = float(np.max(np.abs(w)))
+    if scale == 0.0 or not np.isfinite(scale):
+        tol = 0.0
+    else:
+        tol = 1e-12 * scale
+    if np.any(w < -max(tol, 1e-300)):
+        raise AnalysisError(f"the compliance has a negative eigenvalue {w.min():.3g}: the "
+                            f"stiffness is indefinite, no principal stiffness exists")
+    k_fin = np.full(w.shape, np.inf)
+    pos = w > tol
+    k_fin[pos] = 1.0 / w[pos]
+    k = np.concatenate([k_fin, np.zeros(Q.shape[1])])
+    return k, np.hstack([W @ E, Q])

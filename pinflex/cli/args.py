@@ -1,0 +1,101 @@
+"""Command-line parsing with the error contract: one line on stderr, exit status 2.
+
+:class:`Parser` replaces argparse's usage dump by one line naming the option and the valid
+choices (every subparser inherits it); :func:`count` and :func:`stiffness_pairs` validate
+values with the same rules as flex.toml and :class:`pinflex.Options`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Callable
+from typing import NoReturn
+
+from pinflex.errors import ConfigError, PinflexError
+from pinflex.io.package import MAX_STIFFNESS
+from pinflex.options import LOCKED, JointStiffness, check_count, check_stiffness
+
+
+class MessageFormatter(logging.Formatter):
+    """``pinflex: warning: ...`` for warnings and errors, ``pinflex: ...`` for information."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        """One line: the message with its level for warnings."""
+        msg = " ".join(record.getMessage().split())
+        if record.levelno >= logging.WARNING:
+            return f"pinflex: {record.levelname.lower()}: {msg}"
+        return f"pinflex: {msg}"
+
+
+class _Handler(logging.StreamHandler):
+    """The command line's handler (one per process, replaced on each main())."""
+
+
+def setup_logging(verbose: bool) -> None:
+    """Send the library's log records to stderr as one ``pinflex: ...`` line each."""
+    logger = logging.getLogger("pinflex")
+    for h in list(logger.handlers):
+        if isinstance(h, _Handler):
+            logger.removeHandler(h)
+    handler = _Handler(sys.stderr)
+    handler.setFormatter(MessageFormatter())
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO if verbose else logging.WARNING)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line ``pinflex: error: ...`` and exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print one line naming the option (and its valid choices) and exit with 2."""
+        msg = " ".join(message.split())
+        if msg.startswith("argument "):
+            opt, _, rest = msg[len("argument "):].partition(": ")
+            msg = rest if rest.startswith(opt.split("/")[-1]) else f"{opt}: {rest}"
+        sys.stderr.write(f"pinflex: error: {msg} (see {self.prog} --help)\n")
+        sys.exit(2)
+
+
+def count(option: str, minimum: int) -> Callable[[str], int]:
+    """An argparse ``type`` for a whole number >= ``minimum`` (the rule of Options/flex.toml)."""
+    def parse(text: str) -> int:
+        try:
+            value: object = int(text)
+        except ValueError:
+            value = text
+        try:
+            return check_count(value, option, minimum)
+        except ConfigError:
+            raise argparse.ArgumentTypeError(
+                f"{option} {text} must be a whole number >= {minimum}") from None
+    parse.__name__ = "whole number"
+    return parse
+
+
+def stiffness_pairs(items: list[str], option: str = "--stiffness") -> dict[str, JointStiffness]:
+    """``JOINT=K`` or ``JOINT=locked`` items -> {joint: value}; 0 means free (no stiffness).
+
+    Raises:
+        PinflexError: an item that is not NAME=VALUE, a value neither a number >= 0 nor
+            "locked".
+    """
+    out: dict[str, JointStiffness] = {}
+    for text in items:
+        for item in text.split(","):
+            if "=" not in item:
+                raise PinflexError(f"{option} {item!r} is not JOINT=K or JOINT=locked")
+            k, v = (s.strip() for s in item.split("=", 1))
+            value: object = LOCKED if v.lower() == LOCKED else None
+            if value is None:
+                try:
+                    value = float(v)
+                except ValueError:
+                    value = v
+            try:
+                out[k] = check_stiffness(k, value, what=option)
+            except ConfigError:
+                raise ConfigError(f"{option} {k}={v}: give a number from 0 (free) to "
+                                  f"{MAX_STIFFNESS:g} [N/m or N m/rad] or \"locked\"") from None
+    return out

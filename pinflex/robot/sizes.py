@@ -1,0 +1,128 @@
+"""Size limits checked before anything large is allocated (documented, one-line errors).
+
+* :data:`MAX_LINKS` URDF links: a 500-link chain took 70 s and 8 GB here (2 cores), a
+  2000-link one ended in MemoryError inside Pinocchio; 256 links took 3 s and 1.2 GB.
+* The memory of an analysis grows as the square of its DOFs (dense matrices): measured
+  2.2 GB peak for 9.6k DOFs (the 2-PRRR with 400 elements per link), about
+  :data:`BYTES_PER_DOF2` bytes per DOF squared. A model whose estimate exceeds the memory
+  available is refused before assembly, with its DOF count and the estimate.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.sparse
+
+from pinflex.core.structure import Structure
+from pinflex.errors import AnalysisError, ModelError
+
+#: Largest number of links of a URDF.
+MAX_LINKS = 300
+#: Estimated peak memory of an analysis per DOF squared [bytes] (measured ~24, margin).
+BYTES_PER_DOF2 = 32
+
+
+def check_links(n_links: int, source: str) -> None:
+    """Refuse a URDF with more than :data:`MAX_LINKS` links (before Pinocchio builds it)."""
+    if n_links > MAX_LINKS:
+        raise ModelError(f"{source}: {n_links} links; pinflex analyses robots of up to "
+                         f"{MAX_LINKS} links")
+
+
+def available_memory() -> int:
+    """Memory available to this process [bytes] (MemAvailable on Linux, else physical)."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return 1 << 34
+
+
+def estimated_dofs(s: Structure) -> int:
+    """DOFs of a structure before assembly (beam nodes, rigid bodies, joint axes)."""
+    n = sum(6 * int(b.nodes.shape[0]) + int(b.n_internal) for b in s.beams)
+    n += 6 * len(s.rigid)
+    n += sum(int(j.axes.shape[1]) for j in s.joints)
+    return n
+
+
+def check_finite(s: Structure) -> None:
+    """Refuse a NaN or inf in a mass, inertia, beam node or joint axis, naming it.
+
+    A backstop: the readers refuse such values first.
+
+    Raises:
+        ModelError: naming the URDF link or the joint.
+    """
+    for r in s.rigid:
+        for p in r.parts:
+            if not (np.isfinite(p.mass) and np.all(np.isfinite(p.com))
+                    and np.all(np.isfinite(p.inertia))):
+                raise ModelError(f"link {p.name!r}: its inertial (mass {p.mass!r} kg, centre of "
+                                 f"mass, inertia) has a NaN or infinite value")
+    for b in s.beams:
+        if not np.all(np.isfinite(b.nodes)):
+            raise ModelError(f"link {b.name!r}: its beam ends are not finite (a NaN or inf "
+                             f"origin in the URDF?)")
+    for j in s.joints:
+        if not (np.all(np.isfinite(j.axes)) and np.all(np.isfinite(j.parent.point))
+                and np.all(np.isfinite(j.child.point))):
+            raise ModelError(f"joint {j.name!r}: its axis or origin is not finite (a NaN or "
+                             f"inf in the URDF?)")
+
+
+def check_assembled(K: Any, M: Any, where: str) -> None:
+    """Refuse assembled matrices with a NaN or inf before the eigensolver sees them.
+
+    Values in range one by one can overflow in products (a 1e308 m inertial origin).
+
+    Raises:
+        AnalysisError: naming the matrix.
+    """
+    for A, what in ((K, "stiffness"), (M, "mass")):
+        data = A.data if scipy.sparse.issparse(A) else np.asarray(A)
+        if not np.all(np.isfinite(data)):
+            raise AnalysisError(f"{where}: the assembled {what} matrix has NaN or infinite "
+                                f"entries (a value out of range in robot.urdf or flex.toml, "
+                                f"e.g. 1e308)")
+
+
+def check_link_memory(n_dofs: int, where: str) -> None:
+    """Refuse one link whose mesh (dense local matrices, reduced afterwards) would not fit.
+
+    Raises:
+        ModelError: naming the link, its DOFs, the estimate and what is available.
+    """
+    need = BYTES_PER_DOF2 * n_dofs * n_dofs
+    avail = available_memory()
+    if need > avail:
+        raise ModelError(
+            f"{where}: the link's mesh has {n_dofs} DOFs and would need about "
+            f"{need / 2**30:.3g} GiB of memory, {avail / 2**30:.3g} GiB are available: use "
+            f"fewer elements per link"
+        )
+
+
+def check_memory(s: Structure, where: str) -> None:
+    """Refuse a structure whose analysis would not fit in memory.
+
+    Raises:
+        ModelError: naming the DOF count, the estimate and what is available.
+    """
+    n = estimated_dofs(s)
+    need = BYTES_PER_DOF2 * n * n
+    avail = available_memory()
+    if need > avail:
+        raise ModelError(
+            f"{where}: the model has {n} DOFs and would need about {need / 2**30:.3g} GiB of "
+            f"memory, {avail / 2**30:.3g} GiB are available: use fewer elements per link"
+        )
