@@ -94,9 +94,7 @@ def test_random_mutations_of_side_files(robot: str, tmp_path: Path, capsys) -> N
     run_trials(robot, ("robot.yaml", "flex.toml"), tmp_path, capsys)
 
 
-@pytest.mark.xfail(strict=True, reason="URDF values and URDFs Pinocchio refuses are issue 9 "
-                   "items 2-3 (the urdf branch): 'math domain error' from an inf rpy, the C++ "
-                   "parser's own lines; remove this mark when that branch is merged")
-@pytest.mark.parametrize("robot", ["fivebar"])
+@pytest.mark.parametrize("robot", ["fivebar", "2prrr", "3t1r", "stewart", "ur5flex"])
 def test_random_mutations_of_all_three_files(robot: str, tmp_path: Path, capsys) -> None:
+    """robot.urdf too (its reader is the urdf branch's, merged)."""
     run_trials(robot, FILES, tmp_path, capsys)
