@@ -46,9 +46,10 @@ def _link(robot: Robot, b: Beam, opts: Options) -> dict[str, Any]:
         "urdf_mass": urdf_mass,
     }
     if b.kind == "superelement":
+        t = np.zeros(b.local_M.shape[0] if b.local_M is not None else 12)
+        t[[0, 6]] = 1.0  # a unit translation of both ends: its kinetic mass is the link's
         out.update(section=None, elements=None, beam="superelement", mass=None,
-                   mass_used=float(np.trace(b.local_M[:3, :3]) / 3.0)
-                   if b.local_M is not None else None,
+                   mass_used=float(t @ b.local_M @ t) if b.local_M is not None else None,
                    source=f"superelement {spec.superelement}")
         return out
     sec = b.section
