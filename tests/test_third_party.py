@@ -36,8 +36,8 @@ FLEX = {
 }
 
 # REGRESSION CHECK, not validation: pinflex's own output (exact formulation, 4 Euler
-# elements per link), copied from a run of this branch (wt/trust, 2026-12-15) at full
-# precision; no independent code has analysed these models. Mechanism counts: see below.
+# elements per link, the full mesh: reduce=False), copied from a run of this branch
+# (wt/trust, 2026-12-15) at full precision; no independent code has analysed these models.
 EXPECTED = {
     # two coaxial revolutes on the welded 654-t marker spheres: they spin (1 mechanism);
     # 1.3e6 kg at the tip: very low first modes
@@ -90,7 +90,7 @@ def test_loads_closes_and_solves(package):
     pose = pinflex.solve_pose(robot)
     assert pose.gap < 1e-9
     n_mech, first = EXPECTED[name]
-    res = pinflex.modes(robot, n=10)
+    res = pinflex.modes(robot, n=10, reduce=False)  # the mesh as given: what EXPECTED holds
     f = res.frequencies_hz
     assert f.size == 10 and np.all(np.isfinite(f)) and np.all(np.diff(f) >= 0) and f[0] > 0
     assert len(res.mechanisms) == n_mech
@@ -106,7 +106,7 @@ def test_flex_given_as_a_path_to_the_original_files(tmp_path):
     fx = write_flex(tmp_path / "flex.toml", "5bar_linkage_iso3d")
     robot = pinflex.load(THIRD_PARTY / "5bar_linkage_iso3d" / "robot.urdf",
                          closures=THIRD_PARTY / "5bar_linkage_iso3d" / "robot.yaml", flex=fx)
-    f = pinflex.modes(robot, n=5).frequencies_hz
+    f = pinflex.modes(robot, n=5, reduce=False).frequencies_hz
     np.testing.assert_allclose(f, EXPECTED["5bar_linkage_iso3d"][1],
                                rtol=REGRESSION_RTOL)  # regression check
 
