@@ -147,8 +147,9 @@ def test_nan_pose_dict() -> None:
 
 def test_model_too_large_for_memory() -> None:
     """Before: a 671 GiB allocation (elements = 100000 on the command line)."""
-    with pytest.raises(ModelError, match=r"2prrr: the model has \d+ DOFs and would need"):
-        pinflex.modes(pinflex.load("2prrr"), elements=100000)
+    for reduce in (None, False):  # automatic reduction (per link) or the full mesh
+        with pytest.raises(ModelError, match=r"has \d+ DOFs and would need about .* GiB"):
+            pinflex.modes(pinflex.load(ROBOTS / "2prrr"), elements=100000, reduce=reduce)
 
 
 def test_long_chain_refused_fast(tmp_path: Path) -> None:
@@ -204,17 +205,18 @@ def test_actuators_may_list_any_moving_joint(tmp_path: Path) -> None:
     """[actuators] refused a joint outside name_mot; the bundled ur5flex needed a robot.yaml
     only to make its six joints actuators."""
     assert not (ROBOTS / "ur5flex" / "robot.yaml").exists()
-    robot = pinflex.load("ur5flex")
+    robot = pinflex.load(ROBOTS / "ur5flex")
     assert len(robot.actuated) == 6
     # regression check: the ur5flex frequencies with the old robot.yaml (measured before
     # the file was removed, same flex.toml): 25.23106989697129 Hz, 32.770640478225246 Hz
-    f = pinflex.modes(robot, n=2).frequencies_hz
+    f = pinflex.modes(robot, n=2, reduce=False).frequencies_hz  # the mesh as given
     np.testing.assert_allclose(f, [25.23106989697129, 32.770640478225246], rtol=1e-12)
     # the old form (name_mot in a robot.yaml) still works and gives the same
     d = copy(tmp_path, "ur5flex")
     (d / "robot.yaml").write_text("closed_loop: []\ntype: []\nname_mot: [" + ", ".join(
         robot.actuated) + "]\n")
-    np.testing.assert_array_equal(pinflex.modes(pinflex.load(d), n=2).frequencies_hz, f)
+    f2 = pinflex.modes(pinflex.load(d), n=2, reduce=False).frequencies_hz
+    np.testing.assert_array_equal(f2, f)
     # a passive joint of a closed-loop robot may be locked from [actuators]
     d2 = copy(tmp_path, "fivebar")
     edit(d2 / "flex.toml", "[actuators]", '[actuators]\nelbow_1 = "locked"')
