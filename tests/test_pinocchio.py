@@ -37,7 +37,8 @@ def pinocchio_objects(name: str, kind: str = "rigid"):
     """The bundled robot as a Pinocchio user holds it: pin.Model, constraint models, flex dict."""
     d = ROBOTS / name
     model = pin.buildModelFromUrdf(str(d / "robot.urdf"))
-    y = yaml.safe_load((d / "robot.yaml").read_text())
+    # a serial robot (ur5flex) has no robot.yaml: its [actuators] name the actuated joints
+    y = yaml.safe_load((d / "robot.yaml").read_text()) if (d / "robot.yaml").exists() else {}
     cons = []
     for (a, b), t in zip(y.get("closed_loop") or [], y.get("type") or [], strict=True):
         fa, fb = model.frames[model.getFrameId(a)], model.frames[model.getFrameId(b)]
@@ -49,7 +50,7 @@ def pinocchio_objects(name: str, kind: str = "rigid"):
             cons.append(pin.FrameAnchorConstraintModel(*args) if t == "6d"
                         else pin.PointAnchorConstraintModel(*args))
     flex = tomllib.loads((d / "flex.toml").read_text())
-    return model, cons, flex, list(y.get("name_mot") or [])
+    return model, cons, flex, list(y.get("name_mot") or flex.get("actuators") or [])
 
 
 # 3t1r: on the full mesh its three lowest modes move by ~3e-10 relative when the platform's

@@ -14,6 +14,7 @@ from typing import Any
 from pinflex.core.sections import Material, Section, section_from_dict
 from pinflex.errors import ConfigError
 from pinflex.io.text import parse_toml, parse_yaml
+from pinflex.io.text import tomllib as tomllib  # re-exported (callers parse flex dicts with it)
 
 LOCKED = "locked"
 #: Largest number of elements per link (and modes) accepted from flex.toml.
