@@ -72,8 +72,9 @@ def test_every_subpackage_travels_in_the_wheel() -> None:
     """pyproject.toml lists the packages explicitly (robots/ is mapped to pinflex.robots):
     a subpackage missing there would be missing from ``pip install .`` (CI) though the
     editable install of a developer finds it."""
-    import tomllib
     from pathlib import Path
+
+    import tomllib
 
     root = Path(__file__).resolve().parents[1]
     listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
