@@ -38,3 +38,20 @@ def test_reduced_links_are_drawn_with_their_interior_motion(name: str) -> None:
         # the default drawing amplitude follows from the shape: the same picture
         fa, fb = mode_frames(auto, k, robot=robot), mode_frames(full, k, robot=robot)
         assert fa.amplitude == pytest.approx(fb.amplitude, rel=1e-2), k
+
+
+def test_finely_meshed_links_reduced_by_sparse_lanczos() -> None:
+    """A link meshed finely (100 elements: 594 interior DOFs, above the dense threshold)
+    keeps its first fixed-interface modes from a sparse shift-invert solve instead of a
+    dense eigendecomposition of its whole interior (minutes at 2 000 elements). Reference:
+    the same mesh unreduced (reduce=False); each frequency is within the error estimate
+    the result states (measured: 5e-6 against an estimate of 1e-5 on mode 4)."""
+    from pinflex.core.autoreduce import FAMILY_MAX
+
+    robot = pinflex.load("fivebar")
+    auto = pinflex.modes(robot, n=6, elements=100)
+    full = pinflex.modes(robot, n=6, elements=100, reduce=False)
+    fam = [b for b in auto.assembly.structure.beams if b.reduction is not None]
+    assert fam and all(b.reduction.omega2.size <= FAMILY_MAX for b in fam)
+    rel = np.abs(auto.frequencies_hz / full.frequencies_hz - 1.0)
+    assert np.all(rel <= auto.error_estimate), (rel, auto.error_estimate)

@@ -35,10 +35,13 @@ from typing import Any, cast
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly
 from pinflex.core.solvers.modal import Eigen
+from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, Structure
 from pinflex.errors import AnalysisError
 
@@ -59,6 +62,12 @@ ROUNDOFF = 1e-8
 low mode of a stiff robot (the full mesh and a reduction keeping every fixed-interface
 mode differ by up to 1e-9 on the 3-T1R's first mode); differences below it are not
 resolved."""
+
+FAMILY_MAX = 48
+"""Fixed-interface modes computed for a link whose interior has more than
+:data:`~pinflex.core.storage.DENSE_MAX` DOFs (a finely meshed link): the first
+``FAMILY_MAX`` by sparse shift-invert, the next one giving the cut of the error bound.
+Smaller links get every fixed-interface mode (dense)."""
 
 CAP = 12
 """Fixed-interface modes per link assembled and solved for at first (more only if the band
@@ -90,9 +99,20 @@ def craig_bampton_family(
         AnalysisError: the boundary does not restrain the link's rigid motions.
     """
     if cache is not None:
-        Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
-        key = ("craig-bampton family", K.shape, tuple(int(x) for x in boundary),
-               hashlib.blake2b(Kc.tobytes() + Mc.tobytes(), digest_size=20).digest())
+        big = K.shape[0] - len(boundary) > DENSE_MAX
+        Kc: Any
+        Mc: Any
+        if big:  # digest the banded matrices' nonzeros, not 10^8 dense entries
+            Kc, Mc = sp.csr_matrix(K), sp.csr_matrix(M)
+            parts = [Kc.data, Kc.indices, Kc.indptr, Mc.data, Mc.indices, Mc.indptr]
+        else:
+            Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
+            parts = [Kc, Mc]
+        h = hashlib.blake2b(digest_size=20)
+        for x in parts:
+            h.update(np.ascontiguousarray(x).tobytes())
+        key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
+               h.digest())
         hit = cache.get(key)
         if hit is None:
             hit = craig_bampton_family(Kc, Mc, boundary)
@@ -103,6 +123,8 @@ def craig_bampton_family(
     n = K.shape[0]
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)
+    if i.size > DENSE_MAX:
+        return _family_sparse(K, M, b, i)
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
     Mii, Mib = M[np.ix_(i, i)], M[np.ix_(i, b)]
     try:
@@ -125,6 +147,49 @@ def craig_bampton_family(
     B = Mii @ psi + Mib
     G = B.T @ sla.cho_solve(fac, B)
     red = LinkReduction(omega2=w2, cut=float("inf"), G=0.5 * (G + G.T), C=phi.T @ B)
+    return Kr, Mr, T, red
+
+
+def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
+    """:func:`craig_bampton_family` of a large link: sparse LU, the first modes by eigsh.
+
+    A dense eigendecomposition of a 12 000-DOF interior (2 000 elements) takes minutes and
+    gigabytes; its matrices are banded, so a sparse LU and shift-invert Lanczos give the
+    static modes and the first :data:`FAMILY_MAX` fixed-interface modes in a fraction of
+    a second. The error bound uses the next eigenvalue as its cut.
+    """
+    Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
+    Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
+    Kib, Mib = Ks[i][:, b].toarray(), Ms[i][:, b].toarray()
+    try:
+        lu = spla.splu(Kii)
+    except RuntimeError:  # scipy's "Factor is exactly singular"
+        raise AnalysisError("a link's interior stiffness is singular (its attachment nodes "
+                            "do not restrain its rigid motions)") from None
+    psi = -lu.solve(Kib)
+    k = min(FAMILY_MAX, i.size - 2)
+    v0 = np.random.default_rng(0).standard_normal(i.size)  # the same digits at every run
+    inv = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
+    w2, phi = spla.eigsh(Kii, k=k + 1, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
+    order = np.argsort(w2)
+    w2, phi = w2[order], phi[:, order]
+    phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
+    cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
+    n = K.shape[0]
+    T = np.zeros((n, b.size + k))
+    T[b, np.arange(b.size)] = 1.0
+    T[np.ix_(i, np.arange(b.size))] = psi
+    T[np.ix_(i, b.size + np.arange(k))] = phi
+    Kr = T.T @ (Ks @ T)
+    Mr = T.T @ (Ms @ T)
+    Kr = 0.5 * (Kr + Kr.T)
+    Mr = 0.5 * (Mr + Mr.T)
+    Kr[: b.size, b.size :] = 0.0
+    Kr[b.size :, : b.size] = 0.0
+    B = Mii @ psi + Mib
+    G = B.T @ lu.solve(B)
+    red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
     return Kr, Mr, T, red
 
 
