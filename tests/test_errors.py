@@ -5,6 +5,7 @@ The same messages reach library users as PinflexError subclasses.
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -169,3 +170,15 @@ def test_not_a_urdf(tmp_path: Path) -> None:
     f.write_text("<robot><link name='a'>")
     with pytest.raises(InputFileError, match="robot.urdf"):
         pinflex.load(tmp_path)
+
+
+def test_check_reports_a_package_where_nothing_is_elastic(prrr: Path) -> None:
+    """Spec section 3: `pinflex check` exits 0 unless the package cannot be read; a robot
+    with nothing elastic is a model to report (its rigid bodies), with the reason as a
+    warning, while `pinflex modes` refuses it (above)."""
+    (prrr / "flex.toml").unlink()
+    proc = run_cli("check", str(prrr), "--json")
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads(proc.stdout)
+    assert rep["links"] == [] and len(rep["bodies"]) >= 5
+    assert any("nothing is elastic" in w for w in rep["warnings"])

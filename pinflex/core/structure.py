@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from pinflex.core.inertia import Inertia
 from pinflex.core.sections import Material, Section
-from pinflex.errors import ModelError
+from pinflex.errors import AnalysisError, ModelError
 
 FloatArray = NDArray[np.float64]
 
@@ -298,8 +298,8 @@ class Structure:
         elastic = bool(self.beams) or any(
             j.dof > 0 and bool(np.any(j.stiffness > 0.0)) for j in self.joints
         )
-        if not elastic:
-            raise ModelError(
+        if not elastic:  # a valid model that has nothing to analyse
+            raise AnalysisError(
                 f"robot {self.name!r}: nothing is elastic (no flexible link in flex.toml and "
                 f"no actuator or joint stiffness): it has no natural frequencies"
             )
