@@ -40,12 +40,13 @@ def offset_rows(d: FloatArray, rows: FloatArray) -> FloatArray:
         rows: (6, n) displacements (or rows of a linear map) at the first point.
     """
     out = rows.copy()
-    if abs(d[0]) + abs(d[1]) + abs(d[2]) < 1e-14:  # coincident points (round-off only)
+    d0, d1, d2 = d.tolist() if isinstance(d, np.ndarray) else (float(v) for v in d)
+    if abs(d0) + abs(d1) + abs(d2) < 1e-14:  # coincident points (round-off only)
         return out
     r0, r1, r2 = rows[3], rows[4], rows[5]
-    out[0] += r1 * d[2] - r2 * d[1]
-    out[1] += r2 * d[0] - r0 * d[2]
-    out[2] += r0 * d[1] - r1 * d[0]
+    out[0] += r1 * d2 - r2 * d1
+    out[1] += r2 * d0 - r0 * d2
+    out[2] += r0 * d1 - r1 * d0
     return out
 
 
