@@ -28,10 +28,11 @@ def mechanisms(
     whose rows only involve its ancestors'; the closure equations become ``C S``.
     """
     n_z = builder.n_z
-    free = [k for k in range(n_z) if builder.z_joint[k] >= 0
-            and s.joints[builder.z_joint[k]].stiffness[
-                builder.z_raw[k] - builder.layout.joint_offset[s.joints[builder.z_joint[k]].name]
-            ] == 0.0]
+    # Free joint coordinates (not sprung), in z order: joint by joint, column by column.
+    free_jc = [(ji, c, z0 + i) for ji, j in enumerate(s.joints)
+               for i, c in enumerate(builder.theta_z[j.name][0])
+               for z0 in (builder.theta_z[j.name][1],) if j.stiffness[c] == 0.0]
+    free = [k for _, _, k in free_jc]
     n_t = len(free)
     S = np.zeros((n_z, n_t))
     S[free, np.arange(n_t)] = 1.0
@@ -46,12 +47,7 @@ def mechanisms(
             if i != e:
                 z0 = builder.node_z[(name, i)]
                 S[z0 : z0 + 6] = offset_rows(b.nodes[i] - b.nodes[e], ke)
-    lay = builder.layout
-    free_coords = tuple(
-        (int(builder.z_joint[k]),
-         int(builder.z_raw[k] - lay.joint_offset[s.joints[builder.z_joint[k]].name]))
-        for k in free
-    )
+    free_coords = tuple((ji, int(c)) for ji, c, _ in free_jc)
     C = np.vstack(closure_rows) @ S if closure_rows else np.zeros((0, n_t))
     N = null_space(C, builder.z_scale[free], what="mechanism rank test")
     if N.size == 0:
