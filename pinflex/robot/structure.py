@@ -201,11 +201,10 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
         for m in e.members:
             if info.joints[m].type == "fixed":
                 continue
-            jid = robot.joint_id(m)
-            jm = model.joints[jid]
+            iv, nv = _velocity_slice(robot, m)
             # data.J is the world-frame Jacobian (velocities at the world origin): shift
             # its columns to the joint point p, world axes (LOCAL_WORLD_ALIGNED).
-            Jc = offset_rows(p, data.J[:, jm.idx_v : jm.idx_v + jm.nv])
+            Jc = offset_rows(p, data.J[:, iv : iv + nv])
             if m in robot.actuated:
                 actuated = True
                 k = extra.get(m, fx.actuators.get(m, LOCKED))  # locked unless given
@@ -216,7 +215,7 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
                 if k == LOCKED:
                     continue  # a passive joint locked by the caller
             cols.append(Jc)
-            stiff += [k] * jm.nv
+            stiff += [k] * nv
         axes = np.hstack(cols) if cols else np.zeros((6, 0))
         kind = _kind(robot, e.members)
         if actuated and axes.shape[1] == 0:
@@ -226,13 +225,16 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
                             actuated, e.members))
     used = {j.child.body for j in joints}
     rigid = []
-    for g in sorted(set(group.values())):
+    in_group: dict[str, list[str]] = {}
+    for ln, gg in group.items():
+        in_group.setdefault(gg, []).append(ln)
+    for g in sorted(in_group):
         if g == ground or g in flexible or g not in used:
             continue
         parts = []
-        for ln, gg in group.items():
+        for ln in in_group[g]:
             li = info.links[ln]
-            if gg != g or li.mass <= 0.0:
+            if li.mass <= 0.0:
                 continue
             Mf = oMf[ln]
             if Mf is None:  # never drop a mass silently
@@ -262,6 +264,16 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
             raise ModelError(f"{fx.source}: links.{ln} is not attached to the robot's tree")
         beams.append(_placed_beam(robot, ln, oMf[ln], attach[ln], data, opts, scale))
     return Structure(tuple(beams), tuple(rigid), tuple(joints), tuple(closures), robot.name)
+
+
+def _velocity_slice(robot: Robot, joint: str) -> tuple[int, int]:
+    """(first velocity index, number of velocities) of a moving joint (cached)."""
+    key = ("velocity slice", joint)
+    sl = cast("tuple[int, int] | None", robot.cache.get(key))
+    if sl is None:
+        jm = robot.model.joints[robot.joint_id(joint)]
+        sl = robot.cache[key] = (int(jm.idx_v), int(jm.nv))
+    return sl
 
 
 def _placed_beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
