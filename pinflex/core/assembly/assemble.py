@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.layout import Layout, characteristic_length
-from pinflex.core.assembly.links import BeamMatrices, beam_matrices
+from pinflex.core.assembly.links import BeamMatrices, all_beam_matrices
 from pinflex.core.assembly.mechanisms import mechanisms
 from pinflex.core.assembly.raw import project_blocks, raw_matrices
 from pinflex.core.assembly.tree import TreeBuilder
@@ -141,7 +141,7 @@ def assemble(s: Structure, formulation: str = "exact") -> Assembly:
     s.validate()
     layout = Layout.of(s)
     length = characteristic_length(s)
-    mats = {b.name: beam_matrices(b) for b in s.beams}
+    mats = all_beam_matrices(s.beams)
     builder = TreeBuilder(s, layout, length=length)
     n_z = builder.n_z
     eqs = closure_rows(builder, s, n_z)

@@ -106,3 +106,51 @@ def beam_matrices(b: Beam) -> BeamMatrices:
     m = b.nodes.shape[0]
     Kl, Ml = local_link_matrices(b)
     return BeamMatrices(rotate_block(Kl, R, m), rotate_block(Ml, R, m))
+
+
+def rotate_blocks(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
+    """:func:`rotate_block` of a stack of equal-sized matrices at once (the same numbers).
+
+    Args:
+        A: (B, 6 m + e, 6 m + e) matrices in local axes.
+        R: (B, 3, 3) rows = local axes of each, in world coordinates.
+        n_nodes: m.
+    """
+    k = 2 * n_nodes
+    d = 3 * k
+    nb = A.shape[0]
+    out = np.array(A, dtype=float, copy=True)
+    blocks = A[:, :d, :d].reshape(nb, k, 3, k, 3).transpose(0, 1, 3, 2, 4)  # (B, k, k, 3, 3)
+    Rt = R.transpose(0, 2, 1)[:, None, None]
+    rot = Rt @ blocks @ R[:, None, None]
+    out[:, :d, :d] = rot.transpose(0, 1, 3, 2, 4).reshape(nb, d, d)
+    if A.shape[1] > d:
+        side = (R.transpose(0, 2, 1)[:, None] @ A[:, :d, d:].reshape(nb, k, 3, -1))
+        out[:, :d, d:] = side.reshape(nb, d, -1)
+        out[:, d:, :d] = out[:, :d, d:].transpose(0, 2, 1)
+    return out
+
+
+def all_beam_matrices(beams: tuple[Beam, ...] | list[Beam]) -> dict[str, BeamMatrices]:
+    """:func:`beam_matrices` of every link, those of equal size rotated together.
+
+    Raises:
+        ModelError: zero-length element.
+    """
+    groups: dict[tuple[int, int], list[tuple[Beam, FloatArray, FloatArray, FloatArray]]] = {}
+    for b in beams:
+        Kl, Ml = local_link_matrices(b)
+        groups.setdefault((b.nodes.shape[0], Kl.shape[0]), []).append(
+            (b, beam_axes(b), Kl, Ml))
+    out: dict[str, BeamMatrices] = {}
+    for (m, _), grp in groups.items():
+        if len(grp) == 1:
+            b, R, Kl, Ml = grp[0]
+            out[b.name] = BeamMatrices(rotate_block(Kl, R, m), rotate_block(Ml, R, m))
+            continue
+        R = np.stack([g[1] for g in grp])
+        Ks = rotate_blocks(np.stack([g[2] for g in grp]), R, m)
+        Ms = rotate_blocks(np.stack([g[3] for g in grp]), R, m)
+        for i, g in enumerate(grp):
+            out[g[0].name] = BeamMatrices(Ks[i], Ms[i])
+    return {b.name: out[b.name] for b in beams}
