@@ -152,17 +152,9 @@ class TreeBuilder:
         for name, blk in self.body_rows.items():
             o = lay.rigid_offset[name]
             T[o : o + 6] = blk
-        for (name, i), z0 in self.node_z.items():
-            o = lay.beam_offset[name] + 6 * i
-            T[o : o + 6, z0 : z0 + 6] = np.eye(6)
-        for name, z0 in self.internal_z.items():
-            b = self.beams[name]
-            o = lay.beam_offset[name] + 6 * b.nodes.shape[0]
-            T[o : o + b.n_internal, z0 : z0 + b.n_internal] = np.eye(b.n_internal)
-        for j in self.s.joints:
-            jc, z0 = self.theta_z[j.name]
-            T[lay.joint_offset[j.name] + np.array(jc, dtype=np.int64),
-              z0 + np.arange(len(jc))] = 1.0
+        # Each z coordinate is one raw coordinate (a non-entry node's, an internal or a
+        # joint coordinate: rows the blocks above do not write): ones at (z_raw[k], k).
+        T[self.z_raw, np.arange(self.n_z)] = 1.0
         return T
 
     def _tree_sparse(self) -> Tree:
