@@ -190,6 +190,7 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
         if not model.existJointName(jn):
             raise ConfigError(f"stiffness: {jn!r} is not a moving joint of {info.path.name}")
     joints: list[Joint] = []
+    actuated_joints = set(robot.actuated)
     for e in eff:
         pb, cb = body(e.parent_link), body(e.child_link)
         if pb == cb:
@@ -205,7 +206,7 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
             # data.J is the world-frame Jacobian (velocities at the world origin): shift
             # its columns to the joint point p, world axes (LOCAL_WORLD_ALIGNED).
             Jc = offset_rows(p, data.J[:, iv : iv + nv])
-            if m in robot.actuated:
+            if m in actuated_joints:
                 actuated = True
                 k = extra.get(m, fx.actuators.get(m, LOCKED))  # locked unless given
                 if k == LOCKED:
