@@ -34,8 +34,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from pinflex.viz.visuals import GREY
+
 if TYPE_CHECKING:
-    from pinflex.viz.frames import Visual
+    from pinflex.viz.visuals import Visual
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -254,8 +256,6 @@ def link_slices(f: Any, per_element: int | None = None,
         without a drawable visual are absent (they are drawn as a tube of their section).
 
     """
-    from pinflex.viz.frames import GREY
-
     out: dict[str, list[tuple[Slice, FloatArray]]] = {}
     if geometry is not None:
         for link, cut in geometry.items():

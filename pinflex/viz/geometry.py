@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from pinflex.robot.robot import Robot
-from pinflex.viz.frames import GREY, Visual, read_visuals
+from pinflex.viz.visuals import GREY, Visual, read_visuals
 
 
 def robot_visuals(robot: Robot) -> tuple[dict[str, list[Visual]], list[str]]:

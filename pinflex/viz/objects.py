@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.errors import MissingExtraError
-from pinflex.viz.frames import BeamDrawing, Visual
+from pinflex.viz.frames import BeamDrawing
+from pinflex.viz.visuals import Visual
 
 if TYPE_CHECKING:
     from pinflex.viz.bending import Slice

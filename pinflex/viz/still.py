@@ -17,9 +17,10 @@ from numpy.typing import NDArray
 
 from pinflex.errors import ConfigError, MissingExtraError
 from pinflex.viz.bending import Slice, link_slices, slice_geometry, visual_mesh
-from pinflex.viz.frames import GREY, Frames, Visual, mode_frames
+from pinflex.viz.frames import Frames, mode_frames
 from pinflex.viz.objects import INSTALL
 from pinflex.viz.scene import camera_for, displacement_colours
+from pinflex.viz.visuals import GREY, Visual
 
 if TYPE_CHECKING:
     from pinflex.results import ModalResult
