@@ -81,7 +81,6 @@ class _DmigMatrix:
     entries: dict[tuple[tuple[int, int], tuple[int, int]], float]
 
 
-
 def parse_dmig(p: Path) -> dict[str, _DmigMatrix]:
     """Every DMIG matrix of a file, by upper-case name, as read (entries by DOF pair)."""
     matrices: dict[str, _DmigMatrix] = {}
@@ -199,7 +198,6 @@ def read_dmig(
         lower = np.where(filled, a, a.T)
         a = np.where(filled | filled.T, lower, 0.0)
     return a
-
 
 
 # --------------------------------------------------------------------------- writing

@@ -209,7 +209,6 @@ def load_superelement(
     )
 
 
-
 def write_superelement(path: str | Path, K: ArrayLike, M: ArrayLike) -> str | dict[str, str]:
     """Write a super-element's stiffness and mass matrices.
 
