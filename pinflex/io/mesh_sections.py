@@ -128,11 +128,9 @@ def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dic
     else:
         mat = SpMaterial("m", elastic_modulus=1.0, poissons_ratio=nu, yield_strength=1.0,
                          density=1.0, color="w")
-        geom = None
-        for p in scaled:
-            g = Geometry(p, material=mat)
-            geom = g if geom is None else geom + g
-        assert geom is not None
+        geom = Geometry(scaled[0], material=mat)  # cut_polygons gives at least one
+        for p in scaled[1:]:
+            geom = geom + Geometry(p, material=mat)
         geom = geom.create_mesh(mesh_sizes=1.0 / MESH_DIVISIONS)
         sec = SpSection(geom)
         sec.calculate_geometric_properties()
