@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from collections.abc import Callable
 from typing import NoReturn
 
 from pinflex.errors import ConfigError, PinflexError
-from pinflex.io.package import MAX_STIFFNESS
+from pinflex.io.package import MAX_POSE, MAX_STIFFNESS
 from pinflex.options import LOCKED, JointStiffness, check_count, check_stiffness
 
 
@@ -99,3 +100,36 @@ def stiffness_pairs(items: list[str], option: str = "--stiffness") -> dict[str, 
                 raise ConfigError(f"{option} {k}={v}: give a number from 0 (free) to "
                                   f"{MAX_STIFFNESS:g} [N/m or N m/rad] or \"locked\"") from None
     return out
+
+
+def value_pairs(text: str, option: str) -> dict[str, float]:
+    """``NAME=VALUE,NAME=VALUE`` -> {name: value} [m or rad], for ``--pose`` and ``--target``.
+
+    Raises:
+        ConfigError: an item that is not NAME=VALUE or has no name, a value that is not a
+            finite number of at most :data:`~pinflex.io.package.MAX_POSE` in size.
+    """
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        k, sep, v = (s.strip() for s in item.partition("="))
+        if not sep:
+            raise ConfigError(f"{option}: {item!r} is not NAME=VALUE")
+        if not k:
+            raise ConfigError(f"{option} {text!r}: an item without a joint name: give "
+                              f"joint=value,joint=value")
+        try:
+            x = float(v)
+        except ValueError:
+            raise ConfigError(f"{option}: {v!r} (for {k!r}) is not a number") from None
+        if not math.isfinite(x) or abs(x) > MAX_POSE:
+            raise ConfigError(f"{option}: {v!r} (for {k!r}) is not a finite number of at most "
+                              f"{MAX_POSE:g} in size")
+        out[k] = x
+    return out
+
+
+def pose_arg(text: str | None) -> str | dict[str, float] | None:
+    """``--pose``: a pose name of flex.toml (or None), or ``joint=value,...`` as a dict."""
+    if text is None or "=" not in text:
+        return text
+    return value_pairs(text, "--pose")

@@ -8,17 +8,15 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import sys
 from collections.abc import Sequence
 
 from pinflex import __version__
-from pinflex.cli.args import Parser, count, setup_logging, stiffness_pairs
+from pinflex.cli.args import Parser, count, pose_arg, setup_logging, stiffness_pairs, value_pairs
 from pinflex.cli.check import add_check_parser
 from pinflex.cli.map import add_map_parser, reduce_arg
 from pinflex.cli.view import add_view_parser
 from pinflex.errors import PinflexError
-from pinflex.io.package import MAX_POSE
 from pinflex.results import ModalResult
 
 log = logging.getLogger("pinflex")
@@ -104,27 +102,8 @@ def _pose(args: argparse.Namespace) -> object:
         if ":" not in args.target:
             raise PinflexError(f"--target {args.target!r}: give FRAME:x=..,y=..")
         frame, vals = args.target.split(":", 1)
-        return Target(frame.strip(), _pairs(vals, "--target"))
-    pose = args.pose
-    if pose is not None and "=" in pose:
-        return _pairs(pose, "--pose")
-    return pose
-
-
-def _pairs(text: str, what: str) -> dict[str, float]:
-    out = {}
-    for item in text.split(","):
-        if "=" not in item:
-            raise PinflexError(f"{what}: {item!r} is not NAME=VALUE")
-        k, v = item.split("=", 1)
-        try:
-            out[k.strip()] = float(v)
-        except ValueError:
-            raise PinflexError(f"{what}: {v!r} (for {k.strip()!r}) is not a number") from None
-        if not math.isfinite(out[k.strip()]) or abs(out[k.strip()]) > MAX_POSE:
-            raise PinflexError(f"{what}: {v!r} (for {k.strip()!r}) is not a finite number of "
-                               f"at most {MAX_POSE:g} in size")
-    return out
+        return Target(frame.strip(), value_pairs(vals, "--target"))
+    return pose_arg(args.pose)
 
 
 def _table(res: ModalResult) -> str:

@@ -9,12 +9,11 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
-from pinflex.cli.args import count
+from pinflex.cli.args import count, pose_arg
 from pinflex.errors import ConfigError, PinflexError
 from pinflex.maps.grid import parse_grid
 from pinflex.maps.mapping import map as run
@@ -91,25 +90,6 @@ def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
     return m
 
 
-def _pose_arg(text: str | None) -> str | dict[str, float] | None:
-    if text is None or "=" not in text:
-        return text
-    out = {}
-    for item in text.split(","):
-        k, _, v = (s.strip() for s in item.partition("="))
-        if not k:
-            raise ConfigError(f"--pose {text!r}: an item without a joint name: give "
-                              f"joint=value,joint=value")
-        try:
-            x = float(v)
-        except ValueError:
-            raise ConfigError(f"--pose: {v!r} (for {k!r}) is not a number") from None
-        if not math.isfinite(x):
-            raise ConfigError(f"--pose: {v!r} (for {k!r}) is not a finite number")
-        out[k] = x
-    return out
-
-
 def _text(res: MapResult) -> str:
     d = res.to_dict()
     ax = ", ".join(f"{a['name']} {a['start']:g}..{a['stop']:g} [{a['unit']}] x{a['count']}"
@@ -160,7 +140,7 @@ def run_map(args: argparse.Namespace) -> int:
                                      ("reduce", reduce_arg(args))) if v is not None}
         progress = bool(args.progress) or sys.stderr.isatty()
         res = run(robot, grid=grid, platform=platform, frame=args.frame, n=args.n,
-                  pose=_pose_arg(args.pose), formulation=args.formulation, options=options,
+                  pose=pose_arg(args.pose), formulation=args.formulation, options=options,
                   stiffness_frame=args.stiffness_frame, stiffness_entry=args.stiffness_entry,
                   track=not args.no_track, out=args.out, processes=args.processes,
                   scheduler=args.scheduler, progress=progress)

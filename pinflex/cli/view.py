@@ -26,6 +26,7 @@ from collections.abc import Iterator
 from types import FrameType
 from typing import Any
 
+from pinflex.cli.args import pose_arg
 from pinflex.errors import ConfigError
 
 
@@ -75,21 +76,6 @@ def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
     v.add_argument("--frames", type=int, default=24, help=argparse.SUPPRESS)
     v.set_defaults(func=run_view)
     return v
-
-
-def _pose(text: str | None) -> str | dict[str, float] | None:
-    if text is None or "=" not in text:
-        return text
-    out = {}
-    for item in text.split(","):
-        k, sep, val = item.partition("=")
-        if not sep:
-            raise ConfigError(f"--pose: {item!r} is not JOINT=VALUE")
-        try:
-            out[k.strip()] = float(val)
-        except ValueError:
-            raise ConfigError(f"--pose: {val!r} (for {k.strip()!r}) is not a number") from None
-    return out
 
 
 def _mode_list(args: argparse.Namespace) -> list[int] | None:
@@ -163,7 +149,7 @@ def run_view(args: argparse.Namespace) -> int:
         listed_png = listed or [1]
     need = max([*(listed_html if args.html else []), *(listed_png if args.png else []),
                 args.mode or 1])
-    res = pinflex.modes(robot, pose=_pose(args.pose), n=max(need, robot.flex.modes))
+    res = pinflex.modes(robot, pose=pose_arg(args.pose), n=max(need, robot.flex.modes))
     n_frames = getattr(args, "frames", 24)
     cache: dict[int, Any] = {}
 
