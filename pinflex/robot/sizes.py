@@ -102,14 +102,7 @@ def check_link_memory(n_dofs: int, where: str) -> None:
     Raises:
         ModelError: naming the link, its DOFs, the estimate and what is available.
     """
-    need = BYTES_PER_DOF2 * n_dofs * n_dofs
-    avail = available_memory()
-    if need > avail:
-        raise ModelError(
-            f"{where}: the link's mesh has {n_dofs} DOFs and would need about "
-            f"{need / 2**30:.3g} GiB of memory, {avail / 2**30:.3g} GiB are available: use "
-            f"fewer elements per link"
-        )
+    _refuse_above_memory(n_dofs, f"{where}: the link's mesh")
 
 
 def check_memory(s: Structure, where: str) -> None:
@@ -118,11 +111,15 @@ def check_memory(s: Structure, where: str) -> None:
     Raises:
         ModelError: naming the DOF count, the estimate and what is available.
     """
-    n = estimated_dofs(s)
-    need = BYTES_PER_DOF2 * n * n
+    _refuse_above_memory(estimated_dofs(s), f"{where}: the model")
+
+
+def _refuse_above_memory(n_dofs: int, what: str) -> None:
+    """ModelError when ``n_dofs`` dense DOFs would need more memory than is available."""
+    need = BYTES_PER_DOF2 * n_dofs * n_dofs
     avail = available_memory()
     if need > avail:
         raise ModelError(
-            f"{where}: the model has {n} DOFs and would need about {need / 2**30:.3g} GiB of "
+            f"{what} has {n_dofs} DOFs and would need about {need / 2**30:.3g} GiB of "
             f"memory, {avail / 2**30:.3g} GiB are available: use fewer elements per link"
         )
