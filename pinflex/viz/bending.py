@@ -34,6 +34,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from pinflex.errors import InputFileError
+from pinflex.io.meshes import load_mesh
 from pinflex.viz.visuals import GREY
 
 if TYPE_CHECKING:
@@ -157,14 +159,12 @@ def visual_mesh(v: Visual) -> Any:
         m = trimesh.creation.icosphere(subdivisions=2, radius=v.size[0])
     elif v.kind == "mesh" and v.mesh is not None:
         try:
-            m = trimesh.load(str(v.mesh), force="mesh")
-        except (ValueError, OSError, KeyError, IndexError) as exc:
-            log.warning("link %r: mesh %s cannot be read (%s); not drawn", v.link, v.mesh, exc)
+            m = load_mesh(v.mesh, f"link {v.link!r}")
+        except InputFileError as exc:
+            log.warning("%s; not drawn", exc)
             return None
-        if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
-            log.warning("link %r: mesh %s holds no triangles; not drawn", v.link, v.mesh)
-            return None
-        m.apply_scale(np.asarray(v.size, dtype=float)) if len(v.size) == 3 else None
+        if len(v.size) == 3:
+            m.apply_scale(np.asarray(v.size, dtype=float))
     else:
         return None
     m.apply_transform(v.origin)
