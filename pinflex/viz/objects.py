@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.errors import MissingExtraError
+from pinflex.io.meshes import load_mesh
 from pinflex.viz.frames import BeamDrawing
 from pinflex.viz.visuals import Visual
 
@@ -73,11 +74,9 @@ def _mesh_geometry(path: Path) -> Any:
         return mg.ObjMeshGeometry.from_file(str(path))
     if ext == ".dae":
         return mg.DaeMeshGeometry.from_file(str(path))
-    try:
-        import trimesh
-    except ImportError:
-        return None
-    mesh = trimesh.load(str(path), force="mesh")
+    import trimesh  # a dependency of pinflex; imported here because it is slow to import
+
+    mesh = load_mesh(path, str(path.parent))  # already checked by read_visuals
     return mg.ObjMeshGeometry(trimesh.exchange.obj.export_obj(mesh))
 
 
