@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from pinflex._blas import one_blas_thread
 from pinflex.core.assembly import Assembly, assemble, dense
-from pinflex.core.autoreduce import error_estimates, solve_auto
+from pinflex.core.autoreduce import error_estimates, link_sizing, solve_auto
 from pinflex.core.solvers.modal import Eigen, solve
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
@@ -86,12 +86,15 @@ def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
     return a
 
 
-def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eigen, FloatArray]:
+def solve_structure(s: Structure, n: int, opts: Options,
+                    sizing: Mapping[str, int] | None = None
+                    ) -> tuple[Assembly, Eigen, FloatArray]:
     """Assemble and solve a structure: the lowest ``n`` modes and their error bounds.
 
     With ``reduce="auto"`` each reduced link keeps the fixed-interface modes the band
-    needs (:func:`pinflex.core.autoreduce.solve_auto`); otherwise one assembly and one
-    solve, the bounds of a ``reduce=K`` model stated, 0 for the full mesh.
+    needs (:func:`pinflex.core.autoreduce.solve_auto`, its first trial ``sizing`` if
+    given); otherwise one assembly and one solve, the bounds of a ``reduce=K`` model
+    stated, 0 for the full mesh.
     """
     def asm(st: Structure) -> Assembly:
         a = assemble(st, opts.formulation)
@@ -110,7 +113,7 @@ def solve_structure(s: Structure, n: int, opts: Options) -> tuple[Assembly, Eige
 
     continuous = any(b.kind == "continuous" for b in s.beams)
     if opts.reduce == AUTO and not continuous and any(b.reduction is not None for b in s.beams):
-        return solve_auto(s, asm, eigen)
+        return solve_auto(s, asm, eigen, start=sizing)
     a = asm(s)
     eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
@@ -187,7 +190,9 @@ def _modes(
         s = structure_at(robot, p.q, opts)
         check_finite(s)
         check_memory(s, robot.name)  # before anything of the model's size is allocated
-        a, eig, est = solve_structure(s, n_modes, opts)
+        at_ref = s if pose is None and q is None and q0 is None else None
+        sizing = _sizing(robot, n_modes, opts, at_ref) if opts.reduce == AUTO else None
+        a, eig, est = solve_structure(s, n_modes, opts, sizing)
     res = ModalResult(
         robot=robot.name,
         pose=p.name,
@@ -204,6 +209,48 @@ def _modes(
         for i, m in enumerate(res.mechanisms):
             log.info("mechanism mode %d: %s", i + 1, m.describe())
     return res, a
+
+
+def _sizing(robot: Robot, n: int, opts: Options, reference: Structure | None = None
+            ) -> Mapping[str, int] | None:
+    """Modes per reduced link for the first trial of the automatic reduction (cached).
+
+    Predicted by the error bound from one solve at the robot's reference pose
+    (flex.toml's ``analysis.pose``, else the actuated joints at 0), every fixed-interface
+    mode of the first :data:`~pinflex.core.autoreduce.CAP` assembled. It depends on the
+    robot and the options only, so a pose's answer does not depend on the poses analysed
+    before it; each pose checks it by the bound and grows it where it is not enough.
+    None (every assembled mode tried first) if the reference pose does not close.
+
+    Args:
+        robot: the robot.
+        n: modes per analysis.
+        opts: the options.
+        reference: the structure at the reference pose, if the caller has it.
+    """
+    key = ("auto sizing", opts, n)
+    if key in robot.cache:
+        return cast("Mapping[str, int] | None", robot.cache[key])
+    s = reference
+    if s is None:
+        try:
+            ref = solve_pose(robot, None)
+        except ClosureError as exc:
+            log.info("automatic reduction: the reference pose does not close (%s); every "
+                     "assembled link mode is tried first at each pose", exc)
+            robot.cache[key] = None
+            return None
+        s = structure_at(robot, ref.q, opts)
+        check_finite(s)
+        check_memory(s, robot.name)
+    if not any(b.reduction is not None for b in s.beams):
+        robot.cache[key] = None
+        return None
+    a, eig, _ = solve_structure(s, n, opts)
+    sizing = link_sizing(a, eig)
+    log.debug("automatic reduction: first trial %s link modes", sizing)
+    robot.cache[key] = sizing
+    return sizing
 
 
 class Analyzer:

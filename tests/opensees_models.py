@@ -101,9 +101,13 @@ def _eigen(ops: ModuleType, n: int) -> np.ndarray:
     # The default (ARPACK, shift-and-invert) solver. '-fullGenLapack' reports spurious
     # zero eigenvalues on these constrained models (the infinite eigenvalues of the
     # massless, constrained directions come back as 0 from its QZ), so it is not used.
+    # Its fastest correct system here (benchmarks/bench_speed.py times this side, so it
+    # gets its best): ProfileSPD, measured against BandGen, BandSPD, UmfPack and
+    # FullGeneral on both robots (1.8x faster than BandGen on the 6-UPS; SparseSYM
+    # returned zero eigenvalues on these models).
     ops.constraints("Transformation")
     ops.numberer("RCM")
-    ops.system("BandGen")
+    ops.system("ProfileSPD")
     w2 = np.array(ops.eigen(n))
     ops.wipe()
     return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * math.pi)

@@ -75,3 +75,21 @@ def test_equal_links_share_one_craig_bampton_family() -> None:
         np.testing.assert_array_equal(x, y)
     assert not first[0].flags.writeable
     assert b.local_K is not None and not b.local_K.flags.writeable
+
+
+def test_first_trial_is_sized_at_the_reference_pose() -> None:
+    """The first eigensolve keeps the link modes the bound predicted at the reference
+    pose (fewer than the CAP assembled on the 6-UPS), the answer still within its bound
+    of the full mesh, and the same whether the reference pose was analysed first."""
+    robot = pinflex.load("stewart")
+    pose = POSES["stewart"][0]
+    res = pinflex.modes(robot, pose, n=10, elements=10)
+    sizing = [v for k, v in robot.cache.items() if isinstance(k, tuple)
+              and k[0] == "auto sizing"]
+    assert len(sizing) == 1 and sizing[0]
+    assert max(sizing[0].values()) < CAP  # a smaller eigenproblem than all CAP modes
+    _within(res, pinflex.modes(robot, pose, n=10, elements=10, reduce=False))
+    other = pinflex.load("stewart")
+    pinflex.modes(other, n=10, elements=10)  # the reference pose first
+    again = pinflex.modes(other, pose, n=10, elements=10)
+    np.testing.assert_allclose(again.frequencies_hz, res.frequencies_hz, rtol=1e-12)

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
-from collections.abc import Callable, MutableMapping
+from collections.abc import Callable, Mapping, MutableMapping
 from dataclasses import replace
 from typing import Any, cast
 
@@ -245,24 +245,27 @@ def family_size(b: Beam) -> int:
 def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReduction, FloatArray]]:
     """Each reduced link's boundary motion in its local axes, (nb, n) per link."""
     n = shapes.shape[1]
+    links = [b for b in a.structure.beams if b.reduction is not None]
+    if not links:
+        return []
+    nbs = [n_boundary(b) for b in links]
+    rows = np.concatenate([a.layout.beam_offset[b.name] + np.arange(nb)
+                           for b, nb in zip(links, nbs, strict=True)])
+    ub_all = np.asarray(a.T[rows] @ shapes)  # (sum nb, n) world axes, one product
     out = []
-    T = a.T
-    for b in a.structure.beams:
-        red = b.reduction
-        if red is None:
-            continue
-        nb = n_boundary(b)
-        o = a.layout.beam_offset[b.name]
-        ub = np.asarray(T[o : o + nb] @ shapes)  # (nb, n) world axes
+    o = 0
+    for b, nb in zip(links, nbs, strict=True):
+        ub = ub_all[o : o + nb].reshape(-1, 3, n)
+        o += nb
         R = b.axes if b.axes is not None else np.eye(3)
-        out.append((b.name, red,
-                    np.einsum("ij,kjn->kin", R, ub.reshape(-1, 3, n)).reshape(nb, n)))
+        out.append((b.name, cast(LinkReduction, b.reduction),
+                    np.matmul(R, ub).reshape(nb, n)))
     return out
 
 
 def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, float]:
     """(n,) ``u^T E_k u`` keeping the first ``k`` modes of the link, and the cut."""
-    g = np.einsum("in,ij,jn->n", ul, red.G, ul)
+    g = np.sum(ul * (red.G @ ul), axis=0)
     c = red.C[:k] @ ul  # (k, n)
     q = g - np.sum(c * c / red.omega2[:k, None], axis=0)
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
@@ -350,6 +353,7 @@ def solve_auto(
     assemble: Callable[[Structure], Assembly],
     eigen: Callable[[Assembly, NDArray[np.int64]], Eigen],
     tolerance: float = TOLERANCE,
+    start: Mapping[str, int] | None = None,
 ) -> tuple[Assembly, Eigen, FloatArray]:
     """Solve with each reduced link keeping the fixed-interface modes the band needs.
 
@@ -359,19 +363,28 @@ def solve_auto(
     coordinates, a solve on a sub-matrix, but a first trial with fewer modes to predict
     each link's need costs a second eigensolve, more than the modes it saves). Only if
     the bound fails are more modes assembled (4 x :data:`CAP`), starting from the modes
-    already tried and grown as each link's share of the bound predicts. The answer at a
-    pose depends on that pose only (not on the poses analysed before it).
+    already tried and grown as each link's share of the bound predicts.
+
+    With ``start`` (the modes per link :func:`link_sizing` predicted from a solve of the
+    same robot at a reference pose) the first eigensolve keeps only those modes, over
+    the same assembly: a smaller eigenproblem, checked by the same bound and grown the
+    same way where it fails. The answer at a pose depends on that pose and ``start``
+    only (not on the poses analysed before it).
 
     Args:
         s: the structure, its reduced links carrying every fixed-interface mode.
         assemble: structure -> assembly.
         eigen: (assembly, q coordinates kept) -> eigenpairs over those coordinates.
         tolerance: bound on every requested mode's relative frequency error.
+        start: fixed-interface modes per link of the first trial (default: every mode
+            assembled, :data:`CAP` per link).
 
     Returns:
         (assembly, eigenpairs over all its coordinates (zero on those not kept), bounds).
     """
     cap = CAP
+    while start and cap < max(start.values()):  # the caps a sizing solve went through
+        cap = 4 * cap
     tried: int | None = None  # modes per link of the first trial at a grown cap
     while True:
         fam = {b.name: truncate(b, min(cap, family_size(b))) if family_size(b) else b
@@ -383,7 +396,12 @@ def solve_auto(
         if first is None:  # a modal coordinate was eliminated: solve with them all
             eig = eigen(a, np.arange(a.n))
             return a, eig, error_estimates(a, eig.omega2, eig.shapes)
-        ks = dict(kmax) if tried is None else {n: min(tried, k) for n, k in kmax.items()}
+        if tried is not None:
+            ks = {n: min(tried, k) for n, k in kmax.items()}
+        elif start:
+            ks = {n: min(start.get(n, k), k) for n, k in kmax.items()}
+        else:
+            ks = dict(kmax)
         for _ in range(8):
             keep = _kept(a.n, first, kmax, ks)
             eig = _padded(eigen(a, keep), keep, a.n)
@@ -404,6 +422,56 @@ def solve_auto(
             return a, eig, est
         tried = cap
         cap = 4 * cap
+
+
+MARGIN = 0.5
+"""Share of the tolerance a sizing aims at (room for the other poses of the robot)."""
+
+
+def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[str, int]:
+    """Fixed-interface modes per reduced link that the bound predicts are enough.
+
+    From a solve's mode shapes (:func:`solve_auto`'s answer at a reference pose): each
+    link starts from its modes below :data:`BAND` x the highest frequency, then the link
+    whose next mode lowers the worst mode's predicted bound most gets it, until that
+    bound is within :data:`MARGIN` x ``tolerance``. The bound of a truncation is the one
+    of :func:`error_estimates` with these shapes, so it is a prediction; the poses that
+    use it as their first trial (``start`` of :func:`solve_auto`) check it.
+    """
+    terms = _link_terms(a, eig.shapes)
+    theta = np.clip(eig.omega2, 0.0, None)
+    if not terms or not theta.size:
+        return {}
+    top = BAND * BAND * float(theta.max())
+    lins, quads, ks = [], [], []
+    for _, red, ul in terms:
+        g = np.clip(np.einsum("in,ij,jn->n", ul, red.G, ul), 0.0, None)
+        c = red.C @ ul  # (kmax, n)
+        q = np.clip(g[None, :] - np.concatenate(
+            [np.zeros((1, theta.size)), np.cumsum(c * c / red.omega2[:, None], axis=0)]),
+            0.0, None)  # (kmax + 1, n): u^T E_k u for k = 0 .. kmax
+        gap = 1.0 - theta[None, :] / np.append(red.omega2, red.cut)[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            quads.append(np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf))
+        lins.append(q)
+        ks.append(int(np.searchsorted(red.omega2, top, side="right")))
+
+    def worst(ks: list[int]) -> FloatArray:
+        lin = sum(q[k] for q, k in zip(lins, ks, strict=True))
+        quad = sum(q[k] for q, k in zip(quads, ks, strict=True))
+        return _bound(theta, np.asarray(lin), np.asarray(quad))
+
+    est = worst(ks)
+    while float(est.max()) > MARGIN * tolerance:
+        m = int(np.argmax(est))
+        gain = [quads[i][k, m] - quads[i][k + 1, m] if k + 1 < lins[i].shape[0] else -np.inf
+                for i, k in enumerate(ks)]
+        i = int(np.argmax(gain))
+        if not np.isfinite(gain[i]):
+            break  # every link keeps all its modes
+        ks[i] += 1
+        est = worst(ks)
+    return {name: k for (name, _, _), k in zip(terms, ks, strict=True)}
 
 
 def _band_kept(s: Structure, omega2: FloatArray, ks: dict[str, int]) -> bool:
