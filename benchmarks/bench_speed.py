@@ -5,17 +5,19 @@ The 6-UPS Stewart platform and the five-bar written as a user meshes them (flex.
 ``elements = 10`` per leg tube, resp. 20 per link, in a temporary copy of the bundled
 package), first 10 modes, default options (automatic reduction). OpenSeesPy runs its
 independent models of the same robots (tests/opensees_models.py, elasticBeamColumn with
-consistent mass, ARPACK) on the same mesh, in this process. Accuracy of each side is
-against a converged reference: pinflex's exact continuous members (Wittrick-Williams),
-which agree with 64-element meshes to < 1e-6 (tests/test_link_kinds.py).
+consistent mass, ARPACK on its fastest correct system, ProfileSPD) on the same mesh, in
+this process. Accuracy of each side is against a converged reference: pinflex's exact
+continuous members (Wittrick-Williams), which agree with 64-element meshes to < 1e-6
+(tests/test_link_kinds.py).
 
 What each side caches: pinflex's Robot keeps, between poses, each link's matrices in its
-own axes and their Craig-Bampton family (one per distinct link: equal links share it;
-built lazily on the first analysis, counted in the one-off time); nothing else is kept
-between poses (no mode choice carried from one pose to the next: a pose's answer is that
-of a fresh analysis), and the loop closure is solved at every pose. OpenSees keeps
-nothing: its model is built and solved at each call (its geometry changes with the pose;
-the home pose is timed, the others cost the same).
+own axes, their Craig-Bampton family (one per distinct link: equal links share it) and
+the number of link modes of the first trial (sized by one solve at the reference pose);
+all built lazily on the first analysis and counted in the one-off time. Nothing else is
+kept between poses (a pose's answer is that of a fresh analysis), and the loop closure
+is solved at every pose. OpenSees keeps nothing: its model is built and solved at each
+call (its geometry changes with the pose; the home pose is timed, the others cost the
+same). The stage breakdown calls the pipeline's public stages one by one.
 
 Timings are best of ``--repeat`` runs (the machine is shared: noisy).
 
@@ -43,6 +45,12 @@ sys.path.insert(0, str(ROOT / "tests"))
 import opensees_models as om  # noqa: E402
 
 import pinflex  # noqa: E402
+from pinflex._blas import one_blas_thread  # noqa: E402
+from pinflex.analysis import reduction_sizing, solve_structure  # noqa: E402
+from pinflex.core.assembly import assemble  # noqa: E402
+from pinflex.core.solvers.modal import solve as modal_solve  # noqa: E402
+from pinflex.robot.pose import solve_pose  # noqa: E402
+from pinflex.robot.structure import structure_at  # noqa: E402
 
 N = 10
 
@@ -93,6 +101,44 @@ def poses_fivebar(k: int) -> list[dict[str, float]]:
     return [{"mot1": float(a), "mot2": float(b)} for a, b in rng.uniform(-0.15, 0.15, (k, 2))]
 
 
+TARGETS = {("stewart", "repeated"): 50.0, ("stewart", "one-off"): 5.0,
+           ("stewart", "map"): 300.0, ("fivebar", "map"): 1000.0}
+"""Issue 11's targets: ratios to OpenSeesPy, map throughputs [poses/s]."""
+
+
+def target(name: str, what: str, value: float) -> str:
+    goal = TARGETS.get((name, what))
+    if goal is None:
+        return ""
+    return f"   [target {goal:g}: {'met' if value >= goal else 'NOT met'}]"
+
+
+def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> None:
+    """Where a repeated pose's time goes, by calling the pipeline's public stages."""
+    opts = pinflex.Options()
+    sizing = reduction_sizing(robot, N, opts)  # the Analyzer's first trial (cached)
+    with one_blas_thread():  # as the analysis runs them
+        qs = [solve_pose(robot, p).q for p in ps]
+        ss = [structure_at(robot, q, opts) for q in qs]
+        sols = [solve_structure(s, N, opts, sizing) for s in ss]
+        kept = [np.flatnonzero(np.any(e.shapes != 0.0, axis=1)) for _, e, _ in sols]
+        subs = [(a.K[np.ix_(k, k)], a.M[np.ix_(k, k)], a.mechanisms[k])
+                for (a, _, _), k in zip(sols, kept, strict=True)]
+
+        def each(fn: Callable[[int], object]) -> float:
+            return best(lambda: [fn(i) for i in range(len(ps))], repeat) / len(ps) * 1e3
+
+        t = {"loop closure": each(lambda i: solve_pose(robot, ps[i])),
+             "structure at the pose": each(lambda i: structure_at(robot, qs[i], opts)),
+             "assembly": each(lambda i: assemble(sols[i][0].structure)),
+             "eigensolve": each(lambda i: modal_solve(*subs[i][:2], N, subs[i][2])),
+             "solve_structure": each(lambda i: solve_structure(ss[i], N, opts, sizing))}
+    rest = t["solve_structure"] - t["assembly"] - t["eigensolve"]
+    print(f"  stages per pose [ms], eigensolve on {sorted({k.size for k in kept})} DOFs: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in t.items())
+          + f" (of which bounds, truncation, subsets {rest:.2f})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
@@ -130,7 +176,9 @@ def main() -> None:
         t_pf = best(sweep, args.repeat) / len(ps)
         t_os = best(lambda el=el, f=opensees: f(el), args.repeat)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose, OpenSees "
-              f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.1f}x")
+              f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.1f}x" + target(name, "repeated",
+                                                                        t_os / t_pf))
+        stages(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty)
         def one_off(pkg: Path = pkg) -> None:
@@ -138,7 +186,8 @@ def main() -> None:
 
         t_one = best(one_off, args.repeat)
         print(f"  one-off (load + modes): pinflex {t_one * 1e3:7.2f} ms, OpenSees "
-              f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.1f}x")
+              f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.1f}x" + target(name, "one-off",
+                                                                   t_os / t_one))
         # map throughput, one process
         side = args.map_side
         if name == "stewart":
@@ -156,7 +205,7 @@ def main() -> None:
         dev = float(np.nanmax(np.abs(m.frequencies_hz[ok] / mf.frequencies_hz[ok] - 1)))
         print(f"  map ({side}x{side} poses, 6 modes, 1 process): pinflex {rate:7.1f} poses/s "
               f"(max deviation from the full mesh {dev:.1e}); OpenSees {1 / t_os:7.1f} "
-              f"poses/s -> {rate * t_os:5.1f}x")
+              f"poses/s -> {rate * t_os:5.1f}x" + target(name, "map", rate))
     shutil.rmtree(tmp, ignore_errors=True)
 
 

@@ -191,7 +191,7 @@ def _modes(
         check_finite(s)
         check_memory(s, robot.name)  # before anything of the model's size is allocated
         at_ref = s if pose is None and q is None and q0 is None else None
-        sizing = _sizing(robot, n_modes, opts, at_ref) if opts.reduce == AUTO else None
+        sizing = reduction_sizing(robot, n_modes, opts, at_ref) if opts.reduce == AUTO else None
         a, eig, est = solve_structure(s, n_modes, opts, sizing)
     res = ModalResult(
         robot=robot.name,
@@ -211,7 +211,7 @@ def _modes(
     return res, a
 
 
-def _sizing(robot: Robot, n: int, opts: Options, reference: Structure | None = None
+def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure | None = None
             ) -> Mapping[str, int] | None:
     """Modes per reduced link for the first trial of the automatic reduction (cached).
 
