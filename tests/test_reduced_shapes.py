@@ -46,7 +46,7 @@ def test_finely_meshed_links_reduced_by_sparse_lanczos() -> None:
     dense eigendecomposition of its whole interior (minutes at 2 000 elements). Reference:
     the same mesh unreduced (reduce=False); each frequency is within the error estimate
     the result states (measured: 5e-6 against an estimate of 1e-5 on mode 4)."""
-    from pinflex.core.autoreduce import FAMILY_MAX
+    from pinflex.core.families import FAMILY_MAX
 
     robot = pinflex.load("fivebar")
     auto = pinflex.modes(robot, n=6, elements=100)

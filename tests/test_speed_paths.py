@@ -57,7 +57,7 @@ def test_many_modes_grow_beyond_the_first_cap() -> None:
 def test_equal_links_share_one_craig_bampton_family() -> None:
     """The 6-UPS legs are equal in their own axes: one reduction for all of them, the
     same numbers as a reduction of each (regression check of the sharing, exact)."""
-    from pinflex.core.autoreduce import craig_bampton_family
+    from pinflex.core.families import craig_bampton_family
 
     robot = pinflex.load("stewart")
     res = pinflex.modes(robot, n=6, elements=10)

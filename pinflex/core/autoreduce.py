@@ -27,23 +27,18 @@ the bound is the reduction error of the link interiors only.
 
 from __future__ import annotations
 
-import hashlib
 import logging
-from collections.abc import Callable, Mapping, MutableMapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
-from typing import Any, cast
+from typing import cast
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly
+from pinflex.core.families import family_size, n_boundary, truncate
 from pinflex.core.solvers.modal import Eigen
-from pinflex.core.storage import DENSE_MAX
-from pinflex.core.structure import Beam, LinkReduction, Structure
-from pinflex.errors import AnalysisError
+from pinflex.core.structure import LinkReduction, Structure
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -63,183 +58,9 @@ low mode of a stiff robot (the full mesh and a reduction keeping every fixed-int
 mode differ by up to 1e-9 on the 3-T1R's first mode); differences below it are not
 resolved."""
 
-FAMILY_MAX = 48
-"""Fixed-interface modes computed for a link whose interior has more than
-:data:`~pinflex.core.storage.DENSE_MAX` DOFs (a finely meshed link): the first
-``FAMILY_MAX`` by sparse shift-invert, the next one giving the cut of the error bound.
-Smaller links get every fixed-interface mode (dense)."""
-
 CAP = 12
 """Fixed-interface modes per link assembled and solved for at first (more only if the band
 or the bound needs them)."""
-
-
-def craig_bampton_family(
-    K: FloatArray, M: FloatArray, boundary: list[int],
-    cache: MutableMapping[Any, Any] | None = None,
-) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
-    """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
-
-    The reduced DOFs are the boundary DOFs then the fixed-interface modes in ascending
-    frequency, so keeping the first ``k`` modes is taking the leading block.
-
-    Args:
-        K: (n, n) link stiffness in its local axes.
-        M: (n, n) link mass.
-        boundary: (nb,) boundary DOF indices (attachment nodes' 6 DOFs each).
-        cache: the caller's cache (a Robot's): equal links (same ``K``, ``M`` and
-            boundary, compared by a digest of their bytes) share one reduction, whose
-            arrays are then read-only.
-
-    Returns:
-        ``(Kr, Mr, T, reduction)``: (nb + ni, nb + ni) reduced matrices, the (n, nb + ni)
-        transformation, and the error-estimate data.
-
-    Raises:
-        AnalysisError: the boundary does not restrain the link's rigid motions.
-    """
-    if cache is not None:
-        big = K.shape[0] - len(boundary) > DENSE_MAX
-        Kc: Any
-        Mc: Any
-        if big:  # digest the banded matrices' nonzeros, not 10^8 dense entries
-            Kc, Mc = sp.csr_matrix(K), sp.csr_matrix(M)
-            parts = [Kc.data, Kc.indices, Kc.indptr, Mc.data, Mc.indices, Mc.indptr]
-        else:
-            Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
-            parts = [Kc, Mc]
-        h = hashlib.blake2b(digest_size=20)
-        for x in parts:
-            h.update(np.ascontiguousarray(x).tobytes())
-        key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
-               h.digest())
-        hit = cache.get(key)
-        if hit is None:
-            hit = craig_bampton_family(Kc, Mc, boundary)
-            for arr in (*hit[:3], hit[3].omega2, hit[3].G, hit[3].C):
-                arr.flags.writeable = False
-            cache[key] = hit
-        return cast("tuple[FloatArray, FloatArray, FloatArray, LinkReduction]", hit)
-    n = K.shape[0]
-    b = np.asarray(boundary, dtype=np.int64)
-    i = np.setdiff1d(np.arange(n), b)
-    if i.size > DENSE_MAX:
-        return _family_sparse(K, M, b, i)
-    Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
-    Mii, Mib = M[np.ix_(i, i)], M[np.ix_(i, b)]
-    try:
-        fac = sla.cho_factor(Kii)
-    except np.linalg.LinAlgError:
-        raise AnalysisError("a link's interior stiffness is not positive definite (its "
-                            "attachment nodes do not restrain its rigid motions)") from None
-    psi = -sla.cho_solve(fac, Kib)
-    w2, phi = sla.eigh(Kii, Mii)
-    T = np.zeros((n, b.size + i.size))
-    T[b, np.arange(b.size)] = 1.0
-    T[np.ix_(i, np.arange(b.size))] = psi
-    T[np.ix_(i, b.size + np.arange(i.size))] = phi
-    Kr = T.T @ K @ T
-    Mr = T.T @ M @ T
-    Kr = 0.5 * (Kr + Kr.T)
-    Mr = 0.5 * (Mr + Mr.T)
-    Kr[: b.size, b.size :] = 0.0
-    Kr[b.size :, : b.size] = 0.0
-    B = Mii @ psi + Mib
-    G = B.T @ sla.cho_solve(fac, B)
-    red = LinkReduction(omega2=w2, cut=float("inf"), G=0.5 * (G + G.T), C=phi.T @ B)
-    return Kr, Mr, T, red
-
-
-def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
-                   ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
-    """:func:`craig_bampton_family` of a large link: sparse LU, the first modes by eigsh.
-
-    A dense eigendecomposition of a 12 000-DOF interior (2 000 elements) takes minutes and
-    gigabytes; its matrices are banded, so a sparse LU and shift-invert Lanczos give the
-    static modes and the first :data:`FAMILY_MAX` fixed-interface modes in a fraction of
-    a second. The error bound uses the next eigenvalue as its cut.
-    """
-    Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
-    Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
-    Kib, Mib = Ks[i][:, b].toarray(), Ms[i][:, b].toarray()
-    try:
-        lu = spla.splu(Kii)
-    except RuntimeError:  # scipy's "Factor is exactly singular"
-        raise AnalysisError("a link's interior stiffness is singular (its attachment nodes "
-                            "do not restrain its rigid motions)") from None
-    psi = -lu.solve(Kib)
-    k = min(FAMILY_MAX, i.size - 2)
-    v0 = np.random.default_rng(0).standard_normal(i.size)  # the same digits at every run
-    inv = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
-    w2, phi = spla.eigsh(Kii, k=k + 1, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
-    order = np.argsort(w2)
-    w2, phi = w2[order], phi[:, order]
-    phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
-    cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
-    n = K.shape[0]
-    T = np.zeros((n, b.size + k))
-    T[b, np.arange(b.size)] = 1.0
-    T[np.ix_(i, np.arange(b.size))] = psi
-    T[np.ix_(i, b.size + np.arange(k))] = phi
-    Kr = T.T @ (Ks @ T)
-    Mr = T.T @ (Ms @ T)
-    Kr = 0.5 * (Kr + Kr.T)
-    Mr = 0.5 * (Mr + Mr.T)
-    Kr[: b.size, b.size :] = 0.0
-    Kr[b.size :, : b.size] = 0.0
-    B = Mii @ psi + Mib
-    G = B.T @ lu.solve(B)
-    red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
-    return Kr, Mr, T, red
-
-
-def reduction_of(K: FloatArray, M: FloatArray, boundary: list[int], T: FloatArray
-                 ) -> LinkReduction:
-    """The error-estimate data of a Craig-Bampton reduction already made.
-
-    Args:
-        K: (n, n) the link's stiffness in its local axes.
-        M: (n, n) the link's mass.
-        boundary: (nb,) boundary DOFs, in the order of ``T``'s first columns.
-        T: (n, nb + k) the reduction's transformation (static modes, then the k
-            mass-normalised fixed-interface modes in ascending frequency).
-    """
-    n = K.shape[0]
-    b = np.asarray(boundary, dtype=np.int64)
-    i = np.setdiff1d(np.arange(n), b)
-    psi, phi = T[i, : b.size], T[i, b.size :]
-    Kii, Mii = K[np.ix_(i, i)], M[np.ix_(i, i)]
-    B = Mii @ psi + M[np.ix_(i, b)]
-    G = B.T @ sla.cho_solve(sla.cho_factor(Kii), B)
-    k = phi.shape[1]
-    spectrum = sla.eigh(Kii, Mii, eigvals_only=True)
-    cut = float(spectrum[k]) if k < spectrum.size else float("inf")
-    return LinkReduction(omega2=spectrum[:k], cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
-
-
-def n_boundary(b: Beam) -> int:
-    """Number of boundary DOFs of a reduced link (6 per node kept)."""
-    return 6 * b.nodes.shape[0]
-
-
-def truncate(b: Beam, k: int) -> Beam:
-    """A reduced link keeping its first ``k`` fixed-interface modes (from its family)."""
-    if b.reduction is None or b.local_K is None or b.local_M is None:
-        return b
-    d = n_boundary(b) + k
-    rec = None
-    if b.recovery is not None:
-        rec = (b.recovery[0], b.recovery[1][:, :d])
-    return replace(b, local_K=b.local_K[:d, :d], local_M=b.local_M[:d, :d], n_internal=k,
-                   recovery=rec, reduction=LinkReduction(
-                       omega2=b.reduction.omega2[:k], G=b.reduction.G, C=b.reduction.C[:k],
-                       cut=float(b.reduction.omega2[k]) if k < b.reduction.omega2.size
-                       else float("inf")))
-
-
-def family_size(b: Beam) -> int:
-    """Fixed-interface modes available in a reduced link's family (0 if not reduced)."""
-    return 0 if b.reduction is None else int(b.reduction.omega2.size)
 
 
 def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReduction, FloatArray]]:

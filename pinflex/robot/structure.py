@@ -25,8 +25,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.links import beam_axes, local_link_matrices
-from pinflex.core.autoreduce import craig_bampton_family, reduction_of
 from pinflex.core.elements.beam import local_axes
+from pinflex.core.families import craig_bampton_family, reduction_of
 from pinflex.core.inertia import Inertia
 from pinflex.core.joints import offset_rows
 from pinflex.core.reduction import craig_bampton
