@@ -70,11 +70,13 @@ def test_frequencies_unchanged_when_the_robot_is_tilted(robot_name, tmp_path, po
 
 def test_fivebar_converges_under_refinement():
     robot = pinflex.load(ROBOTS / "fivebar")
+    # The mesh as given (reduce=False): the discretisation converges, not the reduction's
+    # own error (within its bound, up to 5e-5 by default) on top of it.
     # Reference 16 elements: finer meshes hit a round-off floor of ~1e-7 (K/M condition),
     # e.g. mode 1 is 8.7e-8, 2.8e-7, 6.2e-8 off the 128-element value with 16, 32, 64.
-    ref = pinflex.modes(robot, n=6, elements=16).frequencies_hz
-    errs = np.array([np.abs(pinflex.modes(robot, n=6, elements=n).frequencies_hz / ref - 1)
-                     for n in (1, 2, 4)])
+    ref = pinflex.modes(robot, n=6, elements=16, reduce=False).frequencies_hz
+    errs = np.array([np.abs(pinflex.modes(robot, n=6, elements=n, reduce=False).frequencies_hz
+                            / ref - 1) for n in (1, 2, 4)])
     assert np.all(np.diff(errs, axis=0) < 0), errs
     # measured 2 -> 4 elements: error ratios 19, 11, 7.4, 16, 16, 15 (bending h^4, the
     # axial part of the modes h^2)

@@ -93,3 +93,23 @@ def test_first_trial_is_sized_at_the_reference_pose() -> None:
     pinflex.modes(other, n=10, elements=10)  # the reference pose first
     again = pinflex.modes(other, pose, n=10, elements=10)
     np.testing.assert_allclose(again.frequencies_hz, res.frequencies_hz, rtol=1e-12)
+
+
+def test_truncations_keep_repeated_link_modes_whole() -> None:
+    """A round tube's fixed-interface modes come in pairs whose basis is round-off: no
+    truncation keeps half a pair (it made the five-bar's mode 1 differ by 1.2e-7 between
+    two OpenBLAS kernels, OPENBLAS_CORETYPE=Haswell or not)."""
+    from pinflex.analysis import reduction_sizing
+    from pinflex.core.families import whole_clusters
+
+    w = np.array([1.0, 1.0, 2.0, 3.0, 3.0 * (1 + 1e-9), 3.0, 4.0])
+    assert [whole_clusters(w, k) for k in range(8)] == [0, 2, 2, 3, 6, 6, 6, 7]
+    robot = pinflex.load("fivebar")
+    res = pinflex.modes(robot, n=3)
+    sizing = reduction_sizing(robot, 3, pinflex.Options())
+    assert sizing
+    for b in res.assembly.structure.beams:
+        assert b.reduction is not None
+        w = b.reduction.omega2
+        assert whole_clusters(w, b.n_internal) == b.n_internal
+        assert whole_clusters(w, sizing[b.name]) == sizing[b.name]

@@ -36,9 +36,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly
-from pinflex.core.families import family_size, n_boundary, truncate
+from pinflex.core.families import family_size, n_boundary, truncate, whole_clusters
 from pinflex.core.solvers.modal import Eigen
-from pinflex.core.structure import LinkReduction, Structure
+from pinflex.core.structure import Beam, LinkReduction, Structure
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -208,8 +208,8 @@ def solve_auto(
         cap = 4 * cap
     tried: int | None = None  # modes per link of the first trial at a grown cap
     while True:
-        fam = {b.name: truncate(b, min(cap, family_size(b))) if family_size(b) else b
-               for b in s.beams}
+        fam = {b.name: truncate(b, whole_clusters(b.reduction.omega2, min(cap, family_size(b))))
+               if b.reduction is not None and family_size(b) else b for b in s.beams}
         st = replace(s, beams=tuple(fam[b.name] for b in s.beams))
         a = assemble(st)
         kmax = {name: family_size(b) for name, b in fam.items() if family_size(b)}
@@ -223,6 +223,7 @@ def solve_auto(
             ks = {n: min(start.get(n, k), k) for n, k in kmax.items()}
         else:
             ks = dict(kmax)
+        ks = _whole(fam, ks)
         for _ in range(8):
             keep = _kept(a.n, first, kmax, ks)
             eig = _padded(eigen(a, keep), keep, a.n)
@@ -234,6 +235,7 @@ def solve_auto(
             grow = _predict(terms, eig.omega2, ks, tolerance)
             if grow == ks:
                 grow = {name: min(kmax[name], k + max(1, k // 2)) for name, k in ks.items()}
+            grow = _whole(fam, grow)
             if grow == ks:
                 break
             ks = grow
@@ -255,7 +257,8 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
     From a solve's mode shapes (:func:`solve_auto`'s answer at a reference pose): each
     link starts from its modes below :data:`BAND` x the highest frequency, then the link
     whose next mode lowers the worst mode's predicted bound most gets it, until that
-    bound is within :data:`MARGIN` x ``tolerance``. The bound of a truncation is the one
+    bound is within :data:`MARGIN` x ``tolerance`` (equal links grow together). The bound
+    of a truncation is the one
     of :func:`error_estimates` with these shapes, so it is a prediction; the poses that
     use it as their first trial (``start`` of :func:`solve_auto`) check it.
     """
@@ -275,7 +278,7 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
         with np.errstate(divide="ignore", invalid="ignore"):
             quads.append(np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf))
         lins.append(q)
-        ks.append(int(np.searchsorted(red.omega2, top, side="right")))
+        ks.append(whole_clusters(red.omega2, int(np.searchsorted(red.omega2, top, side="right"))))
 
     def worst(ks: list[int]) -> FloatArray:
         lin = sum(q[k] for q, k in zip(lins, ks, strict=True))
@@ -284,15 +287,27 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
 
     est = worst(ks)
     while float(est.max()) > MARGIN * tolerance:
-        m = int(np.argmax(est))
-        gain = [quads[i][k, m] - quads[i][k + 1, m] if k + 1 < lins[i].shape[0] else -np.inf
-                for i, k in enumerate(ks)]
-        i = int(np.argmax(gain))
-        if not np.isfinite(gain[i]):
+        # The gain of a link's next mode on the sum over the requested modes: it does not
+        # depend on which basis the solver returned for repeated frequencies. Links whose
+        # gains tie (equal links of a symmetric robot, to round-off) grow together, so the
+        # choice does not hang on the last digits of the BLAS in use.
+        nxt = [whole_clusters(terms[i][1].omega2, k + 1) for i, k in enumerate(ks)]
+        gain = np.array([float(theta @ (quads[i][k] - quads[i][j])) / (j - k)
+                         if k < lins[i].shape[0] - 1 else -np.inf
+                         for i, (k, j) in enumerate(zip(ks, nxt, strict=True))])
+        best = float(gain.max())
+        if not np.isfinite(best):
             break  # every link keeps all its modes
-        ks[i] += 1
+        for i in np.flatnonzero(gain >= best - 1e-6 * abs(best)):
+            ks[i] = nxt[i]
         est = worst(ks)
     return {name: k for (name, _, _), k in zip(terms, ks, strict=True)}
+
+
+def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:
+    """``ks`` with no repeated fixed-interface eigenvalue split (:func:`whole_clusters`)."""
+    return {name: whole_clusters(cast(LinkReduction, beams[name].reduction).omega2, k)
+            for name, k in ks.items()}
 
 
 def _band_kept(s: Structure, omega2: FloatArray, ks: dict[str, int]) -> bool:

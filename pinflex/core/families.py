@@ -196,6 +196,28 @@ def truncate(b: Beam, k: int) -> Beam:
                        else float("inf")))
 
 
+CLUSTER_RTOL = 1e-6
+"""Fixed-interface eigenvalues closer than this (relative) are one repeated eigenvalue."""
+
+
+def whole_clusters(omega2: FloatArray, k: int) -> int:
+    """The fewest modes ``>= k`` that do not split a repeated fixed-interface eigenvalue.
+
+    A round tube bends alike in two planes: its fixed-interface modes come in pairs whose
+    basis the eigensolver picks by round-off, so keeping one of a pair would make the
+    answer depend on the BLAS in use (seen: 1e-7 on the five-bar between two OpenBLAS
+    kernels). A truncation keeps a repeated eigenvalue's modes all or none.
+
+    Args:
+        omega2: (kmax,) the family's fixed-interface eigenvalues, ascending.
+        k: modes asked for.
+    """
+    n = omega2.size
+    while 0 < k < n and omega2[k] - omega2[k - 1] <= CLUSTER_RTOL * abs(omega2[k]):
+        k += 1
+    return k
+
+
 def family_size(b: Beam) -> int:
     """Fixed-interface modes available in a reduced link's family (0 if not reduced)."""
     return 0 if b.reduction is None else int(b.reduction.omega2.size)
