@@ -33,7 +33,8 @@ from pinflex.robot.motion import (
 from pinflex.robot.pose import Pose, Target, pose_at, solve_pose
 from pinflex.robot.robot import Robot
 from pinflex.robot.sizes import check_assembled, check_finite, check_memory
-from pinflex.robot.structure import link_body, structure_at
+from pinflex.robot.structure import structure_at
+from pinflex.robot.topology import link_body
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)

@@ -453,7 +453,7 @@ def test_bodies_fixed_to_the_world_in_code_are_ground():
     assert robot.urdf.root == "base"
     assert robot.urdf.joints["mot"].parent == "pedestal"
     assert robot.urdf.joints["pedestal_fixed"].type == "fixed"
-    from pinflex.robot.structure import link_body
+    from pinflex.robot.topology import link_body
 
     assert link_body(robot, "pedestal") == link_body(robot, "base") == "ground"
 

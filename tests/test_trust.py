@@ -364,10 +364,11 @@ def test_link_without_a_frame_keeps_its_mass_or_is_refused() -> None:
     is made to miss the 100 kg platform of the 2-PRRR."""
     from pinflex.robot.pose import solve_pose
     from pinflex.robot.structure import structure_at
+    from pinflex.robot.topology import joint_frames
 
     robot = pinflex.load("2prrr")
     q = solve_pose(robot).q
-    structure_at(robot, q)  # fills the cache
+    joint_frames(robot)  # fills the cache (the structure's plan is built from it)
     body_ids, joint_ids = robot.cache["frame_ids"]
     body_ids = {**body_ids, "platform": len(robot.model.frames) + 5}
     robot.cache["frame_ids"] = (body_ids, joint_ids)

@@ -1,0 +1,43 @@
+"""One Pinocchio ``Data`` per Robot and thread, reused pose after pose.
+
+``model.createData()`` costs more than the kinematics of a pose (58 us against 2 us for
+the 6-UPS), so the per-pose path (:mod:`pinflex.robot.pose`,
+:mod:`pinflex.robot.structure`) fills one kept in ``robot.cache``. It is scratch space,
+not a result: every reader first recomputes what it reads (forward kinematics, frame
+placements, joint Jacobians) and copies what it keeps, so nothing depends on what ran
+before. Keyed by the thread, so that threads sharing a Robot never share a Data; a
+pickled Robot carries none (it is made again on first use).
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any, cast
+
+import pinocchio as pin
+
+from pinflex.robot.robot import Robot
+
+
+class _Scratch:
+    """Holds a Pinocchio Data; pickles as empty."""
+
+    def __init__(self) -> None:
+        self.data: pin.Data | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.data = None
+
+
+def scratch_data(robot: Robot) -> pin.Data:
+    """The Robot's Pinocchio data for this thread (created on first use)."""
+    key = ("pinocchio data", threading.get_ident())
+    holder = cast("_Scratch | None", robot.cache.get(key))
+    if holder is None:
+        holder = robot.cache[key] = _Scratch()
+    if holder.data is None:
+        holder.data = robot.model.createData()
+    return holder.data
