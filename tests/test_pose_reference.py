@@ -2,13 +2,14 @@
 
 ``tests/data/pose_reference.json`` holds, for bundled robots at several poses and
 options, the configuration ``q`` the loop closure finds and the structure built there
-(node positions, joint axes and points, rigid parts, closures), and the messages of
-refused inputs, as the plain (uncached, per-frame) implementation gave them before the
-per-pose path was made fast. The fast path must give the same ``q`` and the same
-structure to 1e-12, from a fresh robot and from one warmed by other poses, and the same
-messages. Regenerate (only when a change of the numbers is intended):
+(node positions, joint axes and points, rigid parts, closures), the messages of refused
+inputs and the joint-limit warnings, as the plain (uncached, per-frame) implementation
+gave them before the per-pose path was made fast. The fast path must give the same ``q``
+and the same structure to 1e-12, from a fresh robot and from one warmed by other poses,
+and the same messages. Regenerate only when a change of the numbers is intended, with
+the tree whose numbers are the reference:
 
-    PYTHONPATH=$PWD python tests/test_pose_reference.py
+    PYTHONPATH=<tree> python tests/test_pose_reference.py
 """
 
 from __future__ import annotations
@@ -94,7 +95,8 @@ def _errors() -> list[tuple[str, Callable[[], object]]]:
         ("not actuated", lambda: solve_pose(fb, {"elbow_1": 0.1})),
         ("not a number", lambda: solve_pose(fb, {"mot1": "a"})),
         ("too large", lambda: solve_pose(fb, {"mot1": 1e9})),
-        ("2prrr unreachable", lambda: solve_pose(pinflex.load("2prrr"), {"mot1": 5.0, "mot2": -5.0})),
+        ("2prrr unreachable",
+         lambda: solve_pose(pinflex.load("2prrr"), {"mot1": 5.0, "mot2": -5.0})),
         ("stewart unreachable", lambda: solve_pose(st, {"mot_1": 2.0})),
         ("target unreachable", lambda: solve_pose(fb, Target("tool", {"x": 5.0}))),
         ("target frame", lambda: solve_pose(fb, Target("nowhere", {"x": 0.0}))),
@@ -110,9 +112,23 @@ def _message(e: PinflexError) -> str:
     return text.replace(str(Path(str(find_bundled("fivebar"))).parent), "<robots>")
 
 
+def _limit_lines() -> dict[str, list[list[str]]]:
+    """outside_limits at random configurations (passive angles wound by turns included)."""
+    from pinflex.robot.limits import outside_limits
+
+    out = {}
+    rng = np.random.default_rng(11)
+    for name in ("fivebar", "2prrr", "3t1r", "ur5flex", "stewart"):
+        robot = pinflex.load(name)
+        out[name] = [outside_limits(robot, rng.uniform(-8.0, 8.0, robot.model.nq))
+                     for _ in range(4)]
+    return out
+
+
 def snapshot() -> dict[str, Any]:
-    """What the per-pose path gives for every case (fresh robots), and the error messages."""
-    out: dict[str, Any] = {"cases": {}, "errors": {}}
+    """What the per-pose path gives for every case (fresh robots), the error messages and
+    the joint-limit lines."""
+    out: dict[str, Any] = {"cases": {}, "errors": {}, "limits": _limit_lines()}
     for case, name, poses, opts in _cases():
         robot = pinflex.load(name)
         rows = []
@@ -188,6 +204,53 @@ def test_error_messages_unchanged(reference):
             call()
         got[label] = _message(e.value)
     assert got == reference["errors"]
+
+
+def test_limit_lines_unchanged(reference):
+    assert _limit_lines() == reference["limits"]
+
+
+def test_placed_beam_is_the_replaced_one():
+    """beams.replaced (a beam copied with fields set directly) is dataclasses.replace:
+    valid while Beam has no __post_init__ (it would be skipped)."""
+    from pinflex.core.structure import Beam
+    from pinflex.robot.beams import replaced
+
+    assert not hasattr(Beam, "__post_init__")
+    robot = pinflex.load("fivebar")
+    b = structure_at(robot, solve_pose(robot, "offset").q).beams[0]
+    new = np.arange(b.nodes.size, dtype=float).reshape(b.nodes.shape)
+    got, ref = replaced(b, nodes=new, axes=None), dataclasses.replace(b, nodes=new, axes=None)
+    assert type(got) is Beam and got.__dict__.keys() == ref.__dict__.keys()
+    for f in dataclasses.fields(Beam):
+        assert getattr(got, f.name) is getattr(ref, f.name), f.name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        got.nodes = new  # type: ignore[misc]
+
+
+def test_scratch_data_per_thread_and_not_pickled():
+    """The per-pose Pinocchio data is one per thread, and a pickled Robot carries none
+    (its copy makes its own and gives the same pose and structure)."""
+    import pickle
+    import threading
+
+    from pinflex.robot.kinematics import scratch_data
+
+    robot = pinflex.load("fivebar")
+    pose = solve_pose(robot, "offset")
+    here = scratch_data(robot)
+    assert scratch_data(robot) is here
+    there: list[object] = []
+    th = threading.Thread(target=lambda: there.append(scratch_data(robot)))
+    th.start()
+    th.join()
+    assert there[0] is not here
+    copy = pickle.loads(pickle.dumps(robot))
+    assert all(v.data is None for k, v in copy.cache.items()
+               if isinstance(k, tuple) and k[0] == "pinocchio data")
+    again = solve_pose(copy, "offset")
+    np.testing.assert_array_equal(again.q, pose.q)
+    _compare(_plain(structure_at(copy, again.q)), _plain(structure_at(robot, pose.q)), "copy")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ joint's angle, found by loop closure, counts modulo whole turns; an actuated one
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +21,48 @@ FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
 
+@dataclass(frozen=True)
+class _Limits:
+    """The limited joints of a robot as arrays (found once, kept in ``robot.cache``)."""
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    idx_q: NDArray[np.intp]
+    lower: FloatArray
+    upper: FloatArray
+    wound: NDArray[np.bool_]  # passive revolute with a finite lower limit: modulo turns
+    base: FloatArray  # the lower limit where wound, else 0 (finite)
+
+
+def _limits(robot: Robot) -> _Limits:
+    found = cast("_Limits | None", robot.cache.get("joint limits"))
+    if found is not None:
+        return found
+    rows = []
+    for jn, ji in robot.urdf.joints.items():
+        if (ji.type not in ("revolute", "prismatic") or jn in robot.closures.replace
+                or not robot.model.existJointName(jn)):
+            continue
+        j = robot.model.joints[robot.model.getJointId(jn)]
+        if j.nq != 1:
+            continue
+        lo = -np.inf if ji.lower is None else ji.lower
+        hi = np.inf if ji.upper is None else ji.upper
+        if lo == hi == 0.0:
+            continue  # urdfdom's default when a limit is not given
+        wound = ji.type == "revolute" and jn not in robot.actuated and bool(np.isfinite(lo))
+        rows.append((jn, "rad" if ji.type == "revolute" else "m", int(j.idx_q), float(lo),
+                     float(hi), wound))
+    out = _Limits(tuple(r[0] for r in rows), tuple(r[1] for r in rows),
+                  np.array([r[2] for r in rows], dtype=np.intp),
+                  np.array([r[3] for r in rows], dtype=float),
+                  np.array([r[4] for r in rows], dtype=float),
+                  np.array([r[5] for r in rows], dtype=bool),
+                  np.array([r[3] if r[5] else 0.0 for r in rows], dtype=float))
+    robot.cache["joint limits"] = out
+    return out
+
+
 def outside_limits(robot: Robot, q: FloatArray, tol: float = 1e-9) -> list[str]:
     """One line per revolute or prismatic joint that ``q`` puts outside its URDF limits.
 
@@ -27,26 +71,16 @@ def outside_limits(robot: Robot, q: FloatArray, tol: float = 1e-9) -> list[str]:
         q: (nq,) Pinocchio configuration.
         tol: allowance beyond a limit [m or rad].
     """
+    lim = _limits(robot)
+    v = np.asarray(q, dtype=float)[lim.idx_q]
+    # a passive angle found by loop closure may be wound by whole turns
+    lo = lim.base
+    v = np.where(lim.wound, lo + np.mod(v - lo + tol, 2.0 * np.pi) - tol, v)
     out = []
-    for jn, ji in robot.urdf.joints.items():
-        if (ji.type not in ("revolute", "prismatic") or jn in robot.closures.replace
-                or not robot.model.existJointName(jn)):
-            continue
-        j = robot.model.joints[robot.model.getJointId(jn)]
-        if j.nq != 1:
-            continue
-        v = float(q[j.idx_q])
-        lo = -np.inf if ji.lower is None else ji.lower
-        hi = np.inf if ji.upper is None else ji.upper
-        if lo == hi == 0.0:
-            continue  # urdfdom's default when a limit is not given
-        if ji.type == "revolute" and jn not in robot.actuated and np.isfinite(lo):
-            # a passive angle found by loop closure may be wound by whole turns
-            v = lo + float(np.mod(v - lo + tol, 2.0 * np.pi)) - tol
-        if v < lo - tol or v > hi + tol:
-            unit = "rad" if ji.type == "revolute" else "m"
-            out.append(f"{robot.urdf.path.name}: joint {jn!r} at {v:.6g} {unit} is outside its "
-                       f"limits [{lo:.6g}, {hi:.6g}]")
+    for i in np.flatnonzero((v < lim.lower - tol) | (v > lim.upper + tol)):
+        out.append(f"{robot.urdf.path.name}: joint {lim.names[i]!r} at {v[i]:.6g} "
+                   f"{lim.units[i]} is outside its limits [{lim.lower[i]:.6g}, "
+                   f"{lim.upper[i]:.6g}]")
     return out
 
 

@@ -16,9 +16,13 @@ from typing import cast
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgesv
 
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
+from pinflex.robot.closure import closure_gaps, closure_jacobian, closure_residual, loops
+from pinflex.robot.kinematics import scratch_data
+from pinflex.robot.limits import warn_outside_limits
 from pinflex.robot.robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -100,10 +104,11 @@ def pose_values(robot: Robot, pose: str | Mapping[str, float] | Target | None
             )
         return pose, dict(fx.poses[pose])
     vals = {}
+    actuated = robot.actuated
     for k, v in pose.items():
-        if k not in robot.actuated:
+        if k not in actuated:
             raise ConfigError(
-                f"pose: {k!r} is not an actuated joint (name_mot: {', '.join(robot.actuated)})"
+                f"pose: {k!r} is not an actuated joint (name_mot: {', '.join(actuated)})"
             )
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
             raise ConfigError(f"pose: {k} = {v!r} is not a number [m or rad]")
@@ -114,16 +119,30 @@ def pose_values(robot: Robot, pose: str | Mapping[str, float] | Target | None
     return "custom", vals
 
 
-def _set_joint(model: pin.Model, q: FloatArray, jid: int, value: float) -> None:
-    j = model.joints[jid]
-    if j.nq == 1:
-        q[j.idx_q] = value
-    elif j.nq == 2 and j.nv == 1:  # continuous joint: (cos, sin)
-        q[j.idx_q] = np.cos(value)
-        q[j.idx_q + 1] = np.sin(value)
+def _actuators(robot: Robot) -> list[tuple[str, int, int, int, int, int]]:
+    """(name, joint id, idx_q, nq, idx_v, nv) per actuated joint (found once)."""
+    found = cast("list[tuple[str, int, int, int, int, int]] | None",
+                 robot.cache.get("actuator slots"))
+    if found is None:
+        found = []
+        for jn in robot.actuated:
+            jid = robot.joint_id(jn)
+            j = robot.model.joints[jid]
+            found.append((jn, jid, int(j.idx_q), int(j.nq), int(j.idx_v), int(j.nv)))
+        robot.cache["actuator slots"] = found
+    return found
+
+
+def _set_joint(model: pin.Model, q: FloatArray, jid: int, idx_q: int, nq: int, nv: int,
+               value: float) -> None:
+    if nq == 1:
+        q[idx_q] = value
+    elif nq == 2 and nv == 1:  # continuous joint: (cos, sin)
+        q[idx_q] = np.cos(value)
+        q[idx_q + 1] = np.sin(value)
     else:
         raise ConfigError(
-            f"joint {model.names[jid]!r} has {j.nq} coordinates: cannot set one value"
+            f"joint {model.names[jid]!r} has {nq} coordinates: cannot set one value"
         )
 
 
@@ -132,54 +151,61 @@ def residual(robot: Robot, data: pin.Data, q: FloatArray, with_jac: bool = True,
              ) -> tuple[FloatArray, FloatArray | None, list[tuple[str, float, float]]]:
     """Closure residual (translations [m] then rotations [rad]), its Jacobian and gaps.
 
+    The closures' rows (:mod:`pinflex.robot.closure`), then one row per component of
+    ``target``.
+
     Returns:
         residual (m,), Jacobian (m, nv) or None, and per closure (name, position gap [m],
         rotation gap [rad]).
     """
-    model = robot.model
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    if with_jac:
-        pin.computeJointJacobians(model, data, q)
-    res, jac, gaps = [], [], []
-    for a, b, kind in robot.closures.pairs:
-        fa = robot.frame_id(a, "closure")
-        fb = robot.frame_id(b, "closure")
-        Ma, Mb = data.oMf[fa], data.oMf[fb]
-        dp = Mb.translation - Ma.translation
-        dr = Ma.rotation @ pin.log3(Ma.rotation.T @ Mb.rotation)
-        gaps.append((f"[{a}, {b}]", float(np.linalg.norm(dp)),
-                     float(np.linalg.norm(dr)) if kind == "6d" else 0.0))
-        res.append(dp if kind == "3d" else np.concatenate([dp, dr]))
-        if with_jac:
-            Ja = pin.getFrameJacobian(model, data, fa, pin.LOCAL_WORLD_ALIGNED)
-            Jb = pin.getFrameJacobian(model, data, fb, pin.LOCAL_WORLD_ALIGNED)
-            J = Jb - Ja
-            jac.append(J[:3] if kind == "3d" else J)
-    if target is not None:
-        fid = robot.frame_id(target.frame, "target")
-        M = data.oMf[fid]
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED) if with_jac else None
-        rpy = pin.rpy.matrixToRpy(M.rotation)
-        Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
-        for k, key in enumerate(TARGET_KEYS):
-            if key not in target.values:
-                continue
+    r = _residual(robot, data, q, target)
+    J = _jacobian(robot, data, target) if with_jac else None
+    return r, J, _gaps(robot, r, target)
+
+
+def _residual(robot: Robot, data: pin.Data, q: FloatArray, target: Target | None
+              ) -> FloatArray:
+    """(m,) the residual at ``q`` (``data`` is left with the kinematics of ``q``)."""
+    rc = closure_residual(robot, data, q)
+    if target is None:
+        return rc
+    fid = robot.frame_id(target.frame, "target")
+    M = pin.updateFramePlacement(robot.model, data, fid)
+    rpy = pin.rpy.matrixToRpy(M.rotation)
+    e = []
+    for k, key in enumerate(TARGET_KEYS):
+        if key in target.values:
             v = float(target.values[key])
-            if k < 3:
-                e = M.translation[k] - v
-                row = J[k] if J is not None else None
-            else:
-                e = float(np.angle(np.exp(1j * (rpy[k - 3] - v))))
-                row = Einv[k - 3] @ J[3:] if J is not None else None
-            res.append(np.array([e]))
+            e.append(M.translation[k] - v if k < 3
+                     else float(np.angle(np.exp(1j * (rpy[k - 3] - v)))))
+    return np.concatenate([rc, np.array(e)])
+
+
+def _jacobian(robot: Robot, data: pin.Data, target: Target | None) -> FloatArray:
+    """(m, nv) the Jacobian of the residual last evaluated (the kinematics in ``data``)."""
+    Jc = closure_jacobian(robot, data)
+    if target is None:
+        return Jc
+    fid = robot.frame_id(target.frame, "target")
+    J = pin.getFrameJacobian(robot.model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    rpy = pin.rpy.matrixToRpy(data.oMf[fid].rotation)
+    Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
+    rows = [(J[k] if k < 3 else Einv[k - 3] @ J[3:])[None, :]
+            for k, key in enumerate(TARGET_KEYS) if key in target.values]
+    return np.vstack([Jc, *rows])
+
+
+def _gaps(robot: Robot, r: FloatArray, target: Target | None
+          ) -> list[tuple[str, float, float]]:
+    """Per closure and target component: (name, gap [m], gap [rad]) of a residual."""
+    m = loops(robot).rows.size
+    gaps = closure_gaps(robot, r[:m])
+    if target is not None:
+        keys = [(k, key) for k, key in enumerate(TARGET_KEYS) if key in target.values]
+        for (k, key), e in zip(keys, r[m:], strict=True):
             gaps.append((f"target {target.frame}.{key}", abs(e) if k < 3 else 0.0,
                          abs(e) if k >= 3 else 0.0))
-            if row is not None:
-                jac.append(row[None, :])
-    r = np.concatenate(res) if res else np.zeros(0)
-    Jm = (np.vstack(jac) if jac else np.zeros((0, model.nv))) if with_jac else None
-    return r, Jm, gaps
+    return gaps
 
 
 def solve_pose(
@@ -210,51 +236,20 @@ def solve_pose(
         robot.frame_id(target.frame, "target")
     held = np.zeros(model.nv, dtype=bool)
     neutral = pin.neutral(model)
-    for jn in ([] if target is not None else robot.actuated):
-        jid = robot.joint_id(jn)
-        j = model.joints[jid]
+    for jn, jid, iq, nq, iv, nv in ([] if target is not None else _actuators(robot)):
         # An actuator the pose does not name is at its default (0, the URDF zero), never
         # at whatever a warm start (q0) left it.
-        if jn in vals or j.nq <= 2:
-            _set_joint(model, q, jid, vals.get(jn, 0.0))
+        if jn in vals or nq <= 2:
+            _set_joint(model, q, jid, iq, nq, nv, vals.get(jn, 0.0))
             vals.setdefault(jn, 0.0)
         else:
-            q[j.idx_q : j.idx_q + j.nq] = neutral[j.idx_q : j.idx_q + j.nq]
-        held[j.idx_v : j.idx_v + j.nv] = True
-    data = model.createData()
-    free = ~held
-    scale = cast("float | None", robot.cache.get("size"))
-    if scale is None:
-        scale = max(_size(robot, data, pin.neutral(model)), 1e-3)  # of the URDF zero pose
-        robot.cache["size"] = scale
-    lam = 1e-6
-    r, J, gaps = residual(robot, data, q, target=target)
+            q[iq : iq + nq] = neutral[iq : iq + nq]
+        held[iv : iv + nv] = True
+    data = scratch_data(robot)
+    scale = _scale(robot, data)
     w = _weights(robot, scale, target)
-    cost = float(np.sum((w * r) ** 2))
-    for _ in range(max_iter):
-        # converged when every residual, rotations times the robot's size [m], is tiny
-        if r.size == 0 or np.max(np.abs(w * r)) < 1e-12 * max(1.0, scale):
-            break
-        if J is None:
-            break
-        Jf = (w[:, None] * J)[:, free]
-        g = Jf.T @ (w * r)
-        H = Jf.T @ Jf
-        while True:
-            dv = np.zeros(model.nv)
-            dv[free] = -np.linalg.solve(H + lam * (np.eye(H.shape[0]) + np.diag(np.diag(H))), g)
-            qn = pin.integrate(model, q, dv)
-            rn, Jn, gn = residual(robot, data, qn, target=target)
-            cn = float(np.sum((w * rn) ** 2))
-            if cn < cost:
-                q, r, J, gaps, cost = qn, rn, Jn, gn, cn
-                lam = max(lam / 10.0, 1e-12)
-                break
-            lam *= 10.0
-            if lam > 1e12:
-                break
-        if lam > 1e12:
-            break
+    q, r = _newton(robot, data, q, np.flatnonzero(~held), w, scale, target, max_iter)
+    gaps = _gaps(robot, r, target)
     # gaps compared in metres: a rotation gap [rad] times the robot's size [m]
     worst = max(gaps, key=lambda g: max(g[1], scale * g[2]), default=("", 0.0, 0.0))
     gap = max(worst[1], scale * worst[2])
@@ -274,10 +269,62 @@ def solve_pose(
             j = model.joints[robot.joint_id(jn)]
             vals[jn] = (float(np.arctan2(q[j.idx_q + 1], q[j.idx_q])) if j.nq == 2
                         else float(q[j.idx_q]))
-    from pinflex.robot.limits import warn_outside_limits
-
     warn_outside_limits(robot, q, name)
     return Pose(name, q, {k: float(v) for k, v in vals.items()}, gap)
+
+
+def _newton(robot: Robot, data: pin.Data, q: FloatArray, free: NDArray[np.intp],
+            w: FloatArray, scale: float, target: Target | None, max_iter: int
+            ) -> tuple[FloatArray, FloatArray]:
+    """Damped Newton (Levenberg-Marquardt) on the weighted residual ``w r``.
+
+    Over the velocities ``free``, from ``q``; returns the last configuration and its
+    residual.
+    """
+    model = robot.model
+    lam = 1e-6
+    r = _residual(robot, data, q, target)
+    wr = w * r
+    cost = float(np.add.reduce(wr * wr))
+    tol = 1e-12 * max(1.0, scale)
+    for _ in range(max_iter):
+        # converged when every residual, rotations times the robot's size [m], is tiny
+        if r.size == 0 or np.maximum.reduce(np.abs(wr)) < tol:
+            break
+        J = _jacobian(robot, data, target)  # at q: data holds its kinematics
+        Jf = w[:, None] * J[:, free]
+        g = Jf.T @ wr
+        H = Jf.T @ Jf
+        damping = np.diag(1.0 + np.diag(H))
+        while True:
+            dv = np.zeros(model.nv)
+            dv[free] = -_solve(H + lam * damping, g)
+            qn = pin.integrate(model, q, dv)
+            rn = _residual(robot, data, qn, target)
+            wrn = w * rn
+            cn = float(np.add.reduce(wrn * wrn))
+            if cn < cost:
+                q, r, wr, cost = qn, rn, wrn, cn
+                lam = max(lam / 10.0, 1e-12)
+                break
+            lam *= 10.0
+            if lam > 1e12:
+                break
+        if lam > 1e12:
+            break
+    return q, r
+
+
+def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
+    """``A^-1 b`` by LAPACK's LU (dgesv, as ``np.linalg.solve``, without its checks).
+
+    1 us against 6 us for a small system; a singular ``A`` raises as numpy does.
+    """
+    if A.size:
+        _, _, x, info = dgesv(A, b)
+        if info == 0:
+            return cast("FloatArray", x)
+    return cast("FloatArray", np.linalg.solve(A, b))  # empty, or singular: numpy raises
 
 
 def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatArray:
@@ -289,11 +336,16 @@ def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatA
     return np.array(w)
 
 
-def _size(robot: Robot, data: pin.Data, q: FloatArray) -> float:
-    pin.forwardKinematics(robot.model, data, q)
-    pin.updateFramePlacements(robot.model, data)
-    pts = np.array([f.translation for f in data.oMf])
-    return float(np.linalg.norm(pts.max(0) - pts.min(0)))
+def _scale(robot: Robot, data: pin.Data) -> float:
+    """The robot's size [m] (>= 1 mm): the extent of its frames at the URDF zero pose."""
+    scale = cast("float | None", robot.cache.get("size"))
+    if scale is None:
+        model = robot.model
+        pin.framesForwardKinematics(model, data, pin.neutral(model))
+        pts = np.array([f.translation for f in data.oMf])
+        scale = max(float(np.linalg.norm(pts.max(0) - pts.min(0))), 1e-3)
+        robot.cache["size"] = scale
+    return scale
 
 
 def pose_at(robot: Robot, q: FloatArray, name: str = "q") -> Pose:
@@ -313,11 +365,8 @@ def pose_at(robot: Robot, q: FloatArray, name: str = "q") -> Pose:
     if qa.shape != (model.nq,) or not np.all(np.isfinite(qa)):
         raise ConfigError(f"q: expected {model.nq} finite joint coordinates (model.nq) for "
                           f"{robot.name}, got shape {np.shape(q)}")
-    data = model.createData()
-    scale = cast("float | None", robot.cache.get("size"))
-    if scale is None:
-        scale = max(_size(robot, data, pin.neutral(model)), 1e-3)
-        robot.cache["size"] = scale
+    data = scratch_data(robot)
+    scale = _scale(robot, data)
     _, _, gaps = residual(robot, data, qa, with_jac=False)
     worst = max(gaps, key=lambda g: max(g[1], g[2]), default=("", 0.0, 0.0))
     gap = max(worst[1], worst[2])
