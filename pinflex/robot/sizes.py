@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,8 +35,13 @@ def check_links(n_links: int, source: str) -> None:
 def available_memory() -> int:
     """Memory available to this process [bytes] (MemAvailable on Linux, else physical)."""
     try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
+        fd = os.open("/proc/meminfo", os.O_RDONLY)
+        try:
+            text = os.read(fd, 1 << 16)
+        finally:
+            os.close(fd)
+        for line in text.splitlines():
+            if line.startswith(b"MemAvailable:"):
                 return int(line.split()[1]) * 1024
     except (OSError, ValueError, IndexError):
         pass
@@ -47,11 +51,26 @@ def available_memory() -> int:
         return 1 << 34
 
 
+def free_memory() -> int | None:
+    """Free physical memory [bytes] (MemFree: one ``sysinfo`` call), None where unknown.
+
+    Less than what :func:`available_memory` reads, but for the kernel's small reserve
+    (MemAvailable >= MemFree - reserve): what needs half of it fits without reading
+    /proc/meminfo (20 times slower).
+    """
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None  # not on this system: available_memory() decides
+
+
 def estimated_dofs(s: Structure) -> int:
     """DOFs of a structure before assembly (beam nodes, rigid bodies, joint axes)."""
-    n = sum(6 * int(b.nodes.shape[0]) + int(b.n_internal) for b in s.beams)
-    n += 6 * len(s.rigid)
-    n += sum(int(j.axes.shape[1]) for j in s.joints)
+    n = 6 * len(s.rigid)
+    for b in s.beams:
+        n += 6 * int(b.nodes.shape[0]) + int(b.n_internal)
+    for j in s.joints:
+        n += int(j.axes.shape[1])
     return n
 
 
@@ -63,6 +82,14 @@ def check_finite(s: Structure) -> None:
     Raises:
         ModelError: naming the URDF link or the joint.
     """
+    values = [b.nodes for b in s.beams]
+    for j in s.joints:
+        values += (j.axes, j.parent.point, j.child.point)
+    for r in s.rigid:
+        for p in r.parts:
+            values += (np.asarray(p.mass, dtype=float), p.com, p.inertia)
+    if not values or np.isfinite(np.concatenate(values, axis=None)).all():
+        return  # all finite (the common case: one test); else name the first
     for r in s.rigid:
         for p in r.parts:
             if not (np.isfinite(p.mass) and np.all(np.isfinite(p.com))
@@ -117,6 +144,9 @@ def check_memory(s: Structure, where: str) -> None:
 def _refuse_above_memory(n_dofs: int, what: str) -> None:
     """ModelError when ``n_dofs`` dense DOFs would need more memory than is available."""
     need = BYTES_PER_DOF2 * n_dofs * n_dofs
+    free = free_memory()
+    if free is not None and 2 * need <= free:
+        return
     avail = available_memory()
     if need > avail:
         raise ModelError(
