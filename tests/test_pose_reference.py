@@ -210,24 +210,6 @@ def test_limit_lines_unchanged(reference):
     assert _limit_lines() == reference["limits"]
 
 
-def test_placed_beam_is_the_replaced_one():
-    """beams.replaced (a beam copied with fields set directly) is dataclasses.replace:
-    valid while Beam has no __post_init__ (it would be skipped)."""
-    from pinflex.core.structure import Beam
-    from pinflex.robot.beams import replaced
-
-    assert not hasattr(Beam, "__post_init__")
-    robot = pinflex.load("fivebar")
-    b = structure_at(robot, solve_pose(robot, "offset").q).beams[0]
-    new = np.arange(b.nodes.size, dtype=float).reshape(b.nodes.shape)
-    got, ref = replaced(b, nodes=new, axes=None), dataclasses.replace(b, nodes=new, axes=None)
-    assert type(got) is Beam and got.__dict__.keys() == ref.__dict__.keys()
-    for f in dataclasses.fields(Beam):
-        assert getattr(got, f.name) is getattr(ref, f.name), f.name
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        got.nodes = new  # type: ignore[misc]
-
-
 def test_scratch_data_per_thread_and_not_pickled():
     """The per-pose Pinocchio data is one per thread, and a pickled Robot carries none
     (its copy makes its own and gives the same pose and structure)."""

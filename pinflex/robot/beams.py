@@ -128,21 +128,9 @@ def placed(local: LocalBeams, R: FloatArray, t: FloatArray) -> list[Beam]:
     """
     W = np.einsum("kij,kj->ki", R[local.owner], local.vectors)
     W[local.points] += t[local.owner[local.points]]
-    return [replaced(b, nodes=W[n0:n1], axes=None if a < 0 else W[a : a + 3], z_ref=W[z],
+    return [replace(b, nodes=W[n0:n1], axes=None if a < 0 else W[a : a + 3], z_ref=W[z],
                      x_ref=W[x])
             for b, (n0, n1, a, z, x) in zip(local.beams, local.rows, strict=True)]
-
-
-def replaced(beam: Beam, **changes: Any) -> Beam:
-    """``dataclasses.replace(beam, **changes)`` without running ``__init__`` again.
-
-    1 us against 6 us (16 fields), per beam and pose. :class:`Beam` is a frozen
-    dataclass with no ``__post_init__`` (tests/test_pose_reference.py checks it), so
-    the copy's fields are set directly, as ``__init__`` would set them.
-    """
-    out = object.__new__(Beam)
-    out.__dict__.update(beam.__dict__, **changes)
-    return out
 
 
 def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
