@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Mapping, MutableMapping
 from dataclasses import replace
 from typing import Any, cast
 
@@ -82,23 +82,25 @@ def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
     s = structure_at(robot, q, opts)
     check_finite(s)
     check_memory(s, robot.name)  # before anything of the model's size is allocated
-    a = assemble(s, opts.formulation)
+    a = assemble(s, opts.formulation, plans=robot.cache)
     check_assembled(a.K, a.M, robot.name)
     return a
 
 
 def solve_structure(s: Structure, n: int, opts: Options,
-                    sizing: Mapping[str, int] | None = None
+                    sizing: Mapping[str, int] | None = None,
+                    plan_cache: MutableMapping[Any, Any] | None = None
                     ) -> tuple[Assembly, Eigen, FloatArray]:
     """Assemble and solve a structure: the lowest ``n`` modes and their error bounds.
 
     With ``reduce="auto"`` each reduced link keeps the fixed-interface modes the band
     needs (:func:`pinflex.core.autoreduce.solve_auto`, its first trial ``sizing`` if
     given); otherwise one assembly and one solve, the bounds of a ``reduce=K`` model
-    stated, 0 for the full mesh.
+    stated, 0 for the full mesh. ``plan_cache`` (a Robot's ``cache``) keeps the assembly
+    plan of each topology between poses.
     """
     def asm(st: Structure) -> Assembly:
-        a = assemble(st, opts.formulation)
+        a = assemble(st, opts.formulation, plans=plan_cache)
         check_assembled(a.K, a.M, st.name)  # no NaN/inf reaches the eigensolver
         return a
 
@@ -193,7 +195,7 @@ def _modes(
         check_memory(s, robot.name)  # before anything of the model's size is allocated
         at_ref = s if pose is None and q is None and q0 is None else None
         sizing = reduction_sizing(robot, n_modes, opts, at_ref) if opts.reduce == AUTO else None
-        a, eig, est = solve_structure(s, n_modes, opts, sizing)
+        a, eig, est = solve_structure(s, n_modes, opts, sizing, robot.cache)
     res = ModalResult(
         robot=robot.name,
         pose=p.name,
@@ -247,7 +249,7 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
     if not any(b.reduction is not None for b in s.beams):
         robot.cache[key] = None
         return None
-    a, eig, _ = solve_structure(s, n, opts)
+    a, eig, _ = solve_structure(s, n, opts, plan_cache=robot.cache)
     sizing = link_sizing(a, eig)
     log.debug("automatic reduction: first trial %s link modes", sizing)
     robot.cache[key] = sizing

@@ -14,12 +14,13 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgeqp3, dtrtrs
 
 from pinflex.core.rank import rank as numerical_rank
 from pinflex.core.rank import scaled_rows
+from pinflex.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 
@@ -93,18 +94,50 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     Cs = scaled_rows(C, col_scale)
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
-    _, R, perm = sla.qr(Cs, mode="economic", pivoting=True)
+    if not np.all(np.isfinite(Cs)):
+        raise ModelError("the loop-closure equations are not finite (a NaN or inf in the "
+                         "geometry)")
+    R, perm = _pivoted_qr(Cs)
     d = np.abs(np.diag(R))
     rank = numerical_rank(d, what="closure elimination")
     slaves = perm[:rank]
     masters_perm = perm[rank:]
-    X = sla.solve_triangular(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
+    X = _upper_solve(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
     X = (col_scale[slaves][:, None] * X) / col_scale[masters_perm][None, :]
-    X[np.abs(X) < 1e-14 * max(1.0, float(np.abs(X).max(initial=0.0)))] = 0.0
+    ax = np.abs(X)
+    X[ax < 1e-14 * max(1.0, float(ax.max(initial=0.0)))] = 0.0
     order = np.argsort(masters_perm)
     masters = masters_perm[order]
     X = X[:, order]
     return Elimination(n_z, masters, rank, m, slaves.astype(np.int64), X)
+
+
+def _pivoted_qr(A: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+    """``scipy.linalg.qr(A, mode="r", pivoting=True)``: the same LAPACK calls and numbers.
+
+    Without its checks; only the upper triangle of the returned R is meaningful.
+    """
+    work = dgeqp3(A, lwork=-1)[3]
+    qr, jpvt, _, _, info = dgeqp3(A, lwork=int(work[0].real))
+    if info < 0:
+        raise ValueError(f"illegal value in {-info}th argument of internal geqp3")
+    return qr, (jpvt - 1).astype(np.int64)
+
+
+def _upper_solve(U: FloatArray, B: FloatArray) -> FloatArray:
+    """``scipy.linalg.solve_triangular(U, B)`` for a C-ordered view ``U``.
+
+    The same LAPACK call as there (the transposed lower system); U's strict lower part is
+    not read.
+    """
+    if B.size == 0:
+        return np.zeros(B.shape)
+    x, info = dtrtrs(U.T, B, lower=1, trans=1, unitdiag=0)
+    if info > 0:
+        raise np.linalg.LinAlgError(f"singular matrix: resolution failed at diagonal {info - 1}")
+    if info < 0:
+        raise ValueError(f"illegal value in {-info}-th argument of internal trtrs")
+    return np.asarray(x)
 
 
 def null_space(C: FloatArray, col_scale: FloatArray, what: str = "null space") -> FloatArray:

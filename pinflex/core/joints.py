@@ -50,6 +50,35 @@ def offset_rows(d: FloatArray, rows: FloatArray) -> FloatArray:
     return out
 
 
+def offset_columns(rows: FloatArray, d: FloatArray) -> FloatArray:
+    """:func:`offset_rows` with one offset per column (the same numbers, column by column).
+
+    Args:
+        rows: (6, n) displacements (or columns of a linear map) at the first points.
+        d: (n, 3) offset of each column [m]; a row of zeros leaves its column as it is.
+    """
+    out = rows.copy()
+    r0, r1, r2 = rows[3], rows[4], rows[5]
+    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+    out[0] += r1 * d2 - r2 * d1
+    out[1] += r2 * d0 - r0 * d2
+    out[2] += r0 * d1 - r1 * d0
+    return out
+
+
+def offsets(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(n, 3) ``a - b`` row by row, rows of round-off size (as :func:`offset_rows` skips) zeroed.
+
+    Args:
+        a: (n, 3) end points [m].
+        b: (n, 3) start points [m].
+    """
+    d = a - b
+    ad = np.abs(d)
+    d[ad[:, 0] + ad[:, 1] + ad[:, 2] < 1e-14] = 0.0
+    return d
+
+
 def _unit(e: FloatArray, what: str) -> FloatArray:
     e = np.asarray(e, dtype=float)
     n = float(np.linalg.norm(e))

@@ -7,7 +7,10 @@ By concept:
 * :mod:`~pinflex.core.assembly.links`: link matrices in local axes and their rotation;
 * :mod:`~pinflex.core.assembly.raw`: raw (block or COO) assembly;
 * :mod:`~pinflex.core.assembly.assemble`: :func:`assemble` and :class:`Assembly`;
-* :mod:`~pinflex.core.assembly.mechanisms`: the zero-stiffness motions.
+* :mod:`~pinflex.core.assembly.mechanisms`: the zero-stiffness motions;
+* :mod:`~pinflex.core.assembly.plan`: what the topology alone decides (``AssemblyPlan``),
+  made once for many poses; :mod:`~pinflex.core.assembly.points`,
+  :mod:`~pinflex.core.assembly.constraints`: the pose's arrays, the closure rows.
 """
 
 from pinflex.core.assembly.assemble import FORMULATIONS, Assembly, assemble, closure_rows
@@ -20,14 +23,14 @@ from pinflex.core.assembly.links import (
     rotate_block,
     straight_link_matrices,
 )
-from pinflex.core.assembly.mechanisms import mechanisms
+from pinflex.core.assembly.plan import AssemblyPlan, plan_for, topology_key
 from pinflex.core.assembly.tree import Tree, TreeBuilder
 from pinflex.core.condensation import condensation_targets
 from pinflex.core.storage import DENSE_MAX, dense
 
 __all__ = [
-    "DENSE_MAX", "FORMULATIONS", "Assembly", "BeamMatrices", "Layout", "Tree", "TreeBuilder",
-    "assemble", "beam_axes", "beam_matrices", "characteristic_length", "closure_rows",
-    "condensation_targets", "dense", "local_link_matrices", "mechanisms", "rotate_block",
-    "straight_link_matrices",
+    "DENSE_MAX", "FORMULATIONS", "Assembly", "AssemblyPlan", "BeamMatrices", "Layout", "Tree",
+    "TreeBuilder", "assemble", "beam_axes", "beam_matrices", "characteristic_length",
+    "closure_rows", "condensation_targets", "dense", "local_link_matrices", "plan_for",
+    "rotate_block", "straight_link_matrices", "topology_key",
 ]

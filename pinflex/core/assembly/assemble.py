@@ -12,23 +12,31 @@ Coordinates, from the most detailed to the final ones:
   formulation, the strain-energy minimisation over passive joint coordinates) are
   eliminated: ``z = T_c q`` (:mod:`pinflex.core.elimination`, :mod:`pinflex.core.condensation`).
 
-``K = T^T K_raw T`` and ``M = T^T M_raw T`` with ``T = T_tree T_c``, all sparse.
+``K = T^T K_raw T`` and ``M = T^T M_raw T`` with ``T = T_tree T_c``: sparse for large
+models; for small ones (the usual robot at one pose) dense, block by block over the tree
+coordinates, then eliminated (:mod:`pinflex.core.assembly.raw`).
+
+What depends on the topology only (the z layout, which columns each block involves,
+where each entry goes, the validation of the structure) is an
+:class:`~pinflex.core.assembly.plan.AssemblyPlan`, made once and reused for every pose of
+one robot: per pose only the numbers are computed (and the rank tests made).
 """
 
 from __future__ import annotations
 
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from pinflex.core.assembly.layout import Layout, characteristic_length
-from pinflex.core.assembly.links import BeamMatrices, all_beam_matrices
-from pinflex.core.assembly.mechanisms import mechanisms
-from pinflex.core.assembly.raw import project_blocks, raw_matrices
+from pinflex.core.assembly.layout import Layout
+from pinflex.core.assembly.links import BeamMatrices, grouped_beam_matrices
+from pinflex.core.assembly.plan import FORMULATIONS, AssemblyPlan, cached_plan, check_formulation
+from pinflex.core.assembly.raw import raw_matrices
 from pinflex.core.assembly.tree import TreeBuilder
-from pinflex.core.condensation import condensation_rows
 from pinflex.core.elimination import Elimination, eliminate
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Attachment, Structure
@@ -36,7 +44,7 @@ from pinflex.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 
-FORMULATIONS = ("exact", "condensed")
+__all__ = ["FORMULATIONS", "Assembly", "assemble", "closure_rows"]
 
 
 @dataclass(frozen=True)
@@ -120,41 +128,57 @@ def closure_rows(builder: TreeBuilder, s: Structure, n_z: int) -> list[FloatArra
     return out
 
 
-def assemble(s: Structure, formulation: str = "exact") -> Assembly:
+def assemble(s: Structure, formulation: str = "exact", plan: AssemblyPlan | None = None,
+             *, plans: MutableMapping[Any, Any] | None = None) -> Assembly:
     """Assemble the generalised stiffness and mass matrices of a structure.
 
     Args:
         s: the structure at its pose.
         formulation: ``"exact"`` keeps every passive joint coordinate; ``"condensed"``
             eliminates those next to a flexible link by minimising its strain energy.
+        plan: the :class:`~pinflex.core.assembly.plan.AssemblyPlan` of ``s``'s topology
+            and this formulation, made once for many poses
+            (:meth:`AssemblyPlan.of <pinflex.core.assembly.plan.AssemblyPlan.of>`); None:
+            made here (or taken from ``plans``). The numbers are the same either way.
+        plans: a value-keyed cache (a Robot's ``cache``) to keep the plans in, one per
+            topology and formulation (:func:`~pinflex.core.assembly.plan.cached_plan`);
+            instead of ``plan``.
 
     Returns:
         The :class:`Assembly`.
 
     Raises:
-        ModelError: invalid structure or formulation.
+        ModelError: invalid structure or formulation, or a plan of another topology or
+            formulation.
     """
-    if formulation not in FORMULATIONS:
-        raise ModelError(
-            f"formulation {formulation!r} is unknown; valid: {', '.join(FORMULATIONS)}"
-        )
-    s.validate()
-    layout = Layout.of(s)
-    length = characteristic_length(s)
-    mats = all_beam_matrices(s.beams)
-    builder = TreeBuilder(s, layout, length=length)
-    n_z = builder.n_z
-    eqs = closure_rows(builder, s, n_z)
-    closures = list(eqs)
-    if formulation == "condensed":
-        eqs += condensation_rows(builder, s, mats)
-    C = np.vstack(eqs) if eqs else np.zeros((0, n_z))
+    check_formulation(formulation)
+    if plan is not None:
+        if plans is not None:
+            raise ModelError("assemble: give a plan or a cache of plans, not both")
+        if plan.formulation != formulation:
+            raise ModelError(f"robot {s.name!r}: an assembly plan of the "
+                             f"{plan.formulation!r} formulation cannot assemble the "
+                             f"{formulation!r} one")
+        pose = plan.check(s)
+    elif plans is not None:
+        plan, pose = cached_plan(s, formulation, plans)
+    else:
+        plan = AssemblyPlan.of(s, formulation)  # validates s
+        pose = plan.table.gather(s)
+    layout = plan.layout
+    length = plan.table.length(pose)
+    mats, stacks = grouped_beam_matrices(s.beams, plan.projection.rotations)
+    builder = TreeBuilder(s, layout, plan.tree, pose, length)
+    closures = plan.closures.rows(builder, pose)
+    C = closures
+    if plan.condensation is not None:
+        C = np.vstack([closures, *plan.condensation.rows(s, builder, mats)])
     elim = eliminate(C, builder.z_scale)
     T: FloatArray | sp.csr_matrix
     if elim.masters.size <= DENSE_MAX:  # K and M are n_q x n_q
-        # Small models (a robot at one pose): dense T, K = sum of T_b^T K_b T_b.
-        T = elim.apply(builder.dense_tree())
-        K, M = project_blocks(s, layout, mats, T)
+        # Small models (a robot at one pose): dense T; K = P^T (sum of T_b^T K_b T_b) P.
+        T = builder.dense_map(elim)  # = elim.apply(builder.dense_tree())
+        K, M = plan.projection.generalised(s, builder, stacks, pose.stiffness, elim)
         K_raw = M_raw = None
     else:
         T = (builder.tree().T @ elim.T).tocsr()
@@ -164,7 +188,7 @@ def assemble(s: Structure, formulation: str = "exact") -> Assembly:
         M = (Tt @ M_raw @ T).tocsr()
         K = ((K + K.T) * 0.5).tocsr()
         M = ((M + M.T) * 0.5).tocsr()
-    mech_q, mech_theta, free_coords = mechanisms(s, builder, closures, elim)
+    mech_q, mech_theta = plan.mechanisms.motions(closures, pose, builder.z_scale, elim)
     return Assembly(
         structure=s,
         formulation=formulation,
@@ -177,7 +201,7 @@ def assemble(s: Structure, formulation: str = "exact") -> Assembly:
         beam_mats=mats,
         mechanisms=mech_q,
         mechanism_theta=mech_theta,
-        free_coords=free_coords,
+        free_coords=plan.mechanisms.free_coords,
         length=length,
         closure_rank=elim.rank,
         builder=builder,

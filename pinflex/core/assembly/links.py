@@ -9,6 +9,7 @@ is cached here.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,6 +112,9 @@ def beam_matrices(b: Beam) -> BeamMatrices:
 def rotate_blocks(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
     """:func:`rotate_block` of a stack of equal-sized matrices at once (the same numbers).
 
+    Each 3x3 block is rotated as there, ``(R^T A_ij) R``, by a few products of 3-row
+    (then 3-column) panels instead of one small product per block.
+
     Args:
         A: (B, 6 m + e, 6 m + e) matrices in local axes.
         R: (B, 3, 3) rows = local axes of each, in world coordinates.
@@ -118,15 +122,14 @@ def rotate_blocks(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
     """
     k = 2 * n_nodes
     d = 3 * k
-    nb = A.shape[0]
+    nb, n = A.shape[0], A.shape[1]
     out = np.array(A, dtype=float, copy=True)
-    blocks = A[:, :d, :d].reshape(nb, k, 3, k, 3).transpose(0, 1, 3, 2, 4)  # (B, k, k, 3, 3)
-    Rt = R.transpose(0, 2, 1)[:, None, None]
-    rot = Rt @ blocks @ R[:, None, None]
-    out[:, :d, :d] = rot.transpose(0, 1, 3, 2, 4).reshape(nb, d, d)
-    if A.shape[1] > d:
-        side = (R.transpose(0, 2, 1)[:, None] @ A[:, :d, d:].reshape(nb, k, 3, -1))
-        out[:, :d, d:] = side.reshape(nb, d, -1)
+    left = R.transpose(0, 2, 1)[:, None] @ A[:, :d].reshape(nb, k, 3, n)  # R^T A[rows i]
+    left = left.reshape(nb, d, n)
+    rot = np.ascontiguousarray(left[:, :, :d]).reshape(nb, d * k, 3) @ R  # (.) R per block
+    out[:, :d, :d] = rot.reshape(nb, d, d)
+    if n > d:
+        out[:, :d, d:] = left[:, :, d:]
         out[:, d:, :d] = out[:, :d, d:].transpose(0, 2, 1)
     return out
 
@@ -154,3 +157,35 @@ def all_beam_matrices(beams: tuple[Beam, ...] | list[Beam]) -> dict[str, BeamMat
         for i, g in enumerate(grp):
             out[g[0].name] = BeamMatrices(Ks[i], Ms[i])
     return {b.name: out[b.name] for b in beams}
+
+
+def grouped_beam_matrices(
+    beams: tuple[Beam, ...] | list[Beam], groups: Sequence[tuple[int, ...]]
+) -> tuple[dict[str, BeamMatrices], list[FloatArray]]:
+    """:func:`all_beam_matrices` (the same numbers), by groups of links of equal size.
+
+    Args:
+        beams: the links.
+        groups: indices of links with equal node counts and matrix sizes; every link in
+            one group.
+
+    Returns:
+        The matrices of each link (beam order), and per group its (2, B, n, n) stack:
+        stiffnesses, then masses (the dict's arrays are views of these).
+
+    Raises:
+        ModelError: zero-length element.
+    """
+    stacks = []
+    for idx in groups:
+        grp = [beams[i] for i in idx]
+        local = [local_link_matrices(b) for b in grp]
+        R = np.stack([beam_axes(b) for b in grp])
+        A = np.stack([L[0] for L in local] + [L[1] for L in local])
+        out = rotate_blocks(A, np.concatenate([R, R]), grp[0].nodes.shape[0])
+        stacks.append(out.reshape(2, len(grp), *out.shape[1:]))
+    mats: dict[str, BeamMatrices] = {}
+    for idx, KM in zip(groups, stacks, strict=True):
+        for n, i in enumerate(idx):
+            mats[beams[i].name] = BeamMatrices(KM[0, n], KM[1, n])
+    return {b.name: mats[b.name] for b in beams}, stacks

@@ -1,56 +1,159 @@
-"""Mechanisms: the zero-stiffness motions, by a rank test on the rigid-link kinematics."""
+"""Mechanisms: the zero-stiffness motions, by a rank test on the rigid-link kinematics.
+
+A motion without strain keeps every beam rigid and every sprung joint still, so the
+strain-free motions are the null space of the closure equations written in the free
+joint coordinates ``t`` of the rigid-link mechanism. Its dimension does not depend on the
+mesh and needs no threshold on frequencies. The rank test is made at every pose (a
+singular pose has more of them); only which coordinates are involved is the topology's.
+
+The rigid-link map ``z = S t``: a free joint coordinate is itself; a beam node moves with
+every free joint between it and the ground as a rigid body,
+``S[node, (j, c)] = G(x_node - p_j) H_j[:, c]`` (eqs. 7-8 with rigid links, ``p_j`` the
+joint's child point); the closure equations become ``C S``.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from pinflex.core.assembly.tree import TreeBuilder
+from pinflex.core.assembly.points import PointTable, PoseArrays
+from pinflex.core.assembly.program import TreeProgram
 from pinflex.core.elimination import Elimination, null_space
-from pinflex.core.joints import offset_rows
-from pinflex.core.structure import Structure
+from pinflex.core.joints import offset_columns, offsets
+from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
-def mechanisms(
-    s: Structure, builder: TreeBuilder, closure_rows: list[FloatArray], elim: Elimination
-) -> tuple[FloatArray, FloatArray, tuple[tuple[int, int], ...]]:
-    """Zero-stiffness motions by a rank test on the rigid-link kinematics.
+def _ints(x: list[int] | list[list[int]]) -> IntArray:
+    a = np.array(x, dtype=np.int64)
+    a.flags.writeable = False
+    return a
 
-    A motion without strain keeps every beam rigid and every sprung joint still, so the
-    strain-free motions are the null space of the closure equations written in the free
-    joint coordinates of the rigid-link mechanism. Its dimension does not depend on the
-    mesh and needs no threshold on frequencies.
 
-    The rigid-link map ``z = S t`` (t: free joint coordinates) is built from the tree map
-    already at hand: beams in tree order, each beam's nodes follow its entry node rigidly,
-    whose rows only involve its ancestors'; the closure equations become ``C S``.
+@dataclass(frozen=True)
+class RigidRows:
+    """Rows of ``S`` over a set of z coordinates (``rows``), ready to fill per pose.
+
+    Attributes:
+        rows: the z coordinates, in order.
+        unit_at, unit_t: a free joint coordinate's row (position in ``rows``) and its t.
+        node_at: (6, n_pairs) rows (positions) of a node moved by a joint column.
+        node_pt, joint_pt: (n_pairs,) point rows of the node and of the joint's child point.
+        t, h: (n_pairs,) the joint column's t and its column of the stacked axes.
     """
-    n_z = builder.n_z
-    # Free joint coordinates (not sprung), in z order: joint by joint, column by column.
-    free_jc = [(ji, c, z0 + i) for ji, j in enumerate(s.joints)
-               for i, c in enumerate(builder.theta_z[j.name][0])
-               for z0 in (builder.theta_z[j.name][1],) if j.stiffness[c] == 0.0]
-    free = [k for _, _, k in free_jc]
-    n_t = len(free)
-    S = np.zeros((n_z, n_t))
-    S[free, np.arange(n_t)] = 1.0
-    for j in s.tree_order():
-        name = j.child.body
-        if name not in builder.beams:
-            continue
-        b = builder.beams[name]
-        e = builder.entry_node[name]
-        ke = builder.entry_rows[name] @ S
-        for i in range(b.nodes.shape[0]):
-            if i != e:
-                z0 = builder.node_z[(name, i)]
-                S[z0 : z0 + 6] = offset_rows(b.nodes[i] - b.nodes[e], ke)
-    free_coords = tuple((ji, int(c)) for ji, c, _ in free_jc)
-    C = np.vstack(closure_rows) @ S if closure_rows else np.zeros((0, n_t))
-    N = null_space(C, builder.z_scale[free], what="mechanism rank test")
-    if N.size == 0:
-        return np.zeros((elim.masters.size, 0)), np.zeros((n_t, 0)), free_coords
-    z = S @ N
-    return z[elim.masters], N, free_coords
+
+    rows: IntArray
+    unit_at: IntArray
+    unit_t: IntArray
+    node_at: IntArray
+    node_pt: IntArray
+    joint_pt: IntArray
+    t: IntArray
+    h: IntArray
+
+    def fill(self, pose: PoseArrays, n_t: int) -> FloatArray:
+        """(rows.size, n_t) these rows of ``S`` at the pose."""
+        S = np.zeros((self.rows.size, n_t))
+        S[self.unit_at, self.unit_t] = 1.0
+        if self.t.size:
+            P = pose.points
+            d = offsets(P[self.node_pt], P[self.joint_pt])
+            S[self.node_at, self.t] = offset_columns(pose.axes[:, self.h], d)
+        return S
+
+
+@dataclass(frozen=True)
+class MechanismProgram:
+    """What the rank test involves, by topology.
+
+    Attributes:
+        free_z: (n_t,) z index of each free joint coordinate (z order).
+        free_coords: (joint index, column) of each.
+        closure: rows of ``S`` over the coordinates the closures involve.
+        all: every row of ``S`` (for the motions themselves, when there are some).
+    """
+
+    free_z: IntArray
+    free_coords: tuple[tuple[int, int], ...]
+    closure: RigidRows
+    all: RigidRows
+
+    @staticmethod
+    def of(s: Structure, table: PointTable, prog: TreeProgram, sprung: NDArray[np.bool_],
+           support: IntArray) -> MechanismProgram:
+        """The program of ``s``; ``support``: the z columns of its closure rows."""
+        free_coords: list[tuple[int, int]] = []
+        free_z: list[int] = []
+        t_of: dict[int, int] = {}  # stacked-axes column -> t
+        for ji, j in enumerate(s.joints):
+            h0 = int(table.theta0[ji])
+            for c in range(j.dof):
+                if not sprung[h0 + c]:
+                    t_of[h0 + c] = len(free_z)
+                    free_coords.append((ji, c))
+                    free_z.append(prog.theta_of[j.name][1] + c)
+        parent = {j.child.body: ji for ji, j in enumerate(s.joints)}
+        bi = {b.name: i for i, b in enumerate(s.beams)}
+
+        def ancestors(body: str) -> list[int]:
+            out = []
+            while body != GROUND:
+                ji = parent[body]
+                out.append(ji)
+                body = s.joints[ji].parent.body
+            return out
+
+        def rows_over(zs: list[int]) -> RigidRows:
+            at = {z: n for n, z in enumerate(zs)}
+            unit = [(at[z], t) for t, z in enumerate(free_z) if z in at]
+            node_at: list[list[int]] = []
+            node_pt: list[int] = []
+            joint_pt: list[int] = []
+            ts: list[int] = []
+            hs: list[int] = []
+            for (beam, i), z0 in prog.node_z.items():
+                if z0 not in at:
+                    continue
+                for ji in ancestors(beam):
+                    h0 = int(table.theta0[ji])
+                    for c in range(s.joints[ji].dof):
+                        if h0 + c in t_of:
+                            node_at.append([at[z0] + k for k in range(6)])
+                            node_pt.append(int(table.node0[bi[beam]]) + i)
+                            joint_pt.append(table.child0 + ji)
+                            ts.append(t_of[h0 + c])
+                            hs.append(h0 + c)
+            return RigidRows(_ints(zs), _ints([u[0] for u in unit]), _ints([u[1] for u in unit]),
+                             _ints(node_at).reshape(-1, 6).T.copy(), _ints(node_pt),
+                             _ints(joint_pt), _ints(ts), _ints(hs))
+
+        return MechanismProgram(_ints(free_z), tuple(free_coords),
+                                rows_over([int(z) for z in support]),
+                                rows_over(list(range(prog.n_z))))
+
+    def motions(self, closure_rows: FloatArray, pose: PoseArrays, z_scale: FloatArray,
+                elim: Elimination) -> tuple[FloatArray, FloatArray]:
+        """The zero-stiffness motions at this pose: (n_q, r) in q and (n_t, r) in t.
+
+        Args:
+            closure_rows: (n_closure_rows, n_z) the closure equations.
+            pose: the pose's arrays.
+            z_scale: (n_z,) size of each tree coordinate.
+            elim: the elimination (its masters are the q coordinates).
+        """
+        n_t = self.free_z.size
+        if closure_rows.shape[0]:
+            S = self.closure.fill(pose, n_t)
+            C = closure_rows[:, self.closure.rows] @ S
+        else:
+            C = np.zeros((0, n_t))
+        N = null_space(C, z_scale[self.free_z], what="mechanism rank test")
+        if N.size == 0:
+            return np.zeros((elim.masters.size, 0)), np.zeros((n_t, 0))
+        z = self.all.fill(pose, n_t) @ N
+        return z[elim.masters], N

@@ -1,10 +1,20 @@
 """Raw assembly: block matrices of links, rigid bodies (eq. 17) and sprung joints.
 
-Either projected block by block onto the generalised coordinates (small models, dense),
-or assembled as sparse COO matrices over the raw coordinates (large models).
+Either projected block by block onto the tree coordinates ``z`` and then onto the
+generalised ones ``q`` (small models, dense), or assembled as sparse COO matrices over the
+raw coordinates (large models).
+
+The dense projection: each block's rows of the tree map involve few z coordinates (its
+support, fixed by the topology: a :class:`Projection` of the plan), so its
+``T_b^T K_b T_b`` is a small matrix, computed for all equal blocks at once and summed
+into ``K_z`` at precomputed places. The loop-closure elimination ``z = P q``
+(``P[masters] = I``, ``P[slaves] = X``) then gives ``K = P^T K_z P``; ``X`` involves only
+the few coordinates the closures touch.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -12,60 +22,222 @@ from numpy.typing import NDArray
 
 from pinflex.core.assembly.layout import Layout
 from pinflex.core.assembly.links import BeamMatrices
-from pinflex.core.structure import Structure
+from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.tree import TreeBuilder
+from pinflex.core.elimination import Elimination
+from pinflex.core.structure import Beam, Structure
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
-def project_blocks(
-    s: Structure, layout: Layout, mats: dict[str, BeamMatrices], T: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """Dense ``T^T K_raw T`` and ``T^T M_raw T`` from the block-diagonal raw matrices.
+def _frozen(a: NDArray[np.int64]) -> IntArray:
+    a = np.ascontiguousarray(a, dtype=np.int64)
+    a.flags.writeable = False
+    return a
 
-    A reduced link, a rigid body and a sprung joint move few generalised coordinates:
-    each of their blocks is projected on those only (the columns of its rows of ``T``
-    that are not zero). A full-mesh link's block is projected as a whole.
+
+@dataclass(frozen=True)
+class BeamGroup:
+    """Links whose blocks have the same shape: projected together.
+
+    Attributes:
+        index: the links (indices in ``structure.beams``).
+        stack: their rotation group (:attr:`Projection.rotations`) and their places in it
+            (None: all of it, in order).
+        entry: (6,) their rows (within a link) of the entry node.
+        other: their other rows (each one a z coordinate of its own).
+        cols: (B, k_e) columns of the tree's ``V`` of each link's entry block.
+        z: (B, k) each link's support: the z coordinates of its block's rows and columns,
+            ``k = k_e + other.size``.
     """
-    n = T.shape[1]
-    K = np.zeros((n, n))
-    M = np.zeros((n, n))
-    Kf, Mf = K.reshape(-1), M.reshape(-1)  # views: a block added at flat indices
-    for b in s.beams:
-        o = layout.beam_offset[b.name]
-        Tb = T[o : o + b.size]
-        if b.n_internal:  # a reduced link moves few coordinates: project only those
-            nz, Tn = _moved(Tb)
-            flat = _flat(nz, n)
-            Kf[flat] += (Tn.T @ mats[b.name].K @ Tn).ravel()
-            Mf[flat] += (Tn.T @ mats[b.name].M @ Tn).ravel()
-        else:
-            K += Tb.T @ mats[b.name].K @ Tb
-            M += Tb.T @ mats[b.name].M @ Tb
-    for r in s.rigid:
-        if r.parts:
-            o = layout.rigid_offset[r.name]
-            nz, Tn = _moved(T[o : o + 6])
-            Mb = r.parts[0].at(r.reference)
-            for p in r.parts[1:]:
-                Mb = Mb + p.at(r.reference)
-            Mf[_flat(nz, n)] += (Tn.T @ Mb @ Tn).ravel()
-    for j in s.joints:
-        if j.dof and np.any(j.stiffness > 0):
-            o = layout.joint_offset[j.name]
-            nz, Tn = _moved(T[o : o + j.dof])
-            Kf[_flat(nz, n)] += ((Tn.T * j.stiffness) @ Tn).ravel()
-    return 0.5 * (K + K.T), 0.5 * (M + M.T)
+
+    index: tuple[int, ...]
+    stack: tuple[int, IntArray | None]
+    entry: IntArray
+    other: IntArray
+    cols: IntArray
+    z: IntArray
 
 
-def _flat(nz: NDArray[np.int64], n: int) -> NDArray[np.int64]:
-    """Flat indices of the (nz, nz) block of an (n, n) C-ordered array."""
-    return (nz[:, None] * n + nz[None, :]).ravel()
+@dataclass(frozen=True)
+class RigidGroup:
+    """Rigid bodies with mass and equal supports.
+
+    Attributes:
+        index: their indices in ``structure.rigid``.
+        cols: (B, k) columns of ``V`` of each body's block.
+        z: (B, k) their z coordinates.
+    """
+
+    index: tuple[int, ...]
+    cols: IntArray
+    z: IntArray
 
 
-def _moved(Tb: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
-    """The coordinates a block's rows of ``T`` move, and those columns."""
-    nz = np.flatnonzero(Tb.any(axis=0))
-    return nz, Tb[:, nz]
+@dataclass(frozen=True)
+class Projection:
+    """The dense projection of the raw blocks onto the tree coordinates (see module).
+
+    Attributes:
+        n_z: number of tree coordinates.
+        rotations: the links rotated together (equal node counts and sizes).
+        beams: the links, grouped (equal rotation group, size and entry node).
+        rigid: the rigid bodies with mass, grouped.
+        spring_z: z coordinates of the sprung joint coordinates.
+        spring_at: their positions in the stacked joint stiffnesses.
+    """
+
+    n_z: int
+    rotations: tuple[tuple[int, ...], ...]
+    beams: tuple[BeamGroup, ...]
+    rigid: tuple[RigidGroup, ...]
+    spring_z: IntArray
+    spring_at: IntArray
+
+    @staticmethod
+    def of(s: Structure, prog: TreeProgram, sprung: NDArray[np.bool_]) -> Projection:
+        """The projection of ``s`` (``sprung``: (n_theta,) coordinates with stiffness)."""
+        n_z = prog.n_z
+        rot: dict[tuple[int, int], list[int]] = {}
+        groups: dict[tuple[int, int, int], list[int]] = {}
+        for bi, b in enumerate(s.beams):
+            rot.setdefault((b.nodes.shape[0], b.size), []).append(bi)
+            groups.setdefault((b.nodes.shape[0], b.size, prog.entry_node[b.name]), []).append(bi)
+        rotations = list(rot.values())
+        beams = []
+        for (m, size, e), idx in groups.items():
+            ri = list(rot).index((m, size))
+            stack = (ri, None if idx == rotations[ri] else
+                     _frozen(np.array([rotations[ri].index(i) for i in idx])))
+            entry = np.arange(6 * e, 6 * e + 6)
+            other = np.setdiff1d(np.arange(size), entry)
+            blocks = [prog.block_cols(s.beams[i].name) for i in idx]
+            ke = max(c.size for c in blocks)  # padded with the zero column (its z: n_z)
+            cols = np.stack([np.concatenate([c, np.full(ke - c.size, prog.zero)]) for c in blocks])
+            z_other = np.stack([_other_z(prog, s.beams[i], e) for i in idx])
+            z = np.concatenate([prog.v_z[cols], z_other], axis=1)
+            beams.append(BeamGroup(tuple(idx), stack, _frozen(entry), _frozen(other),
+                                   _frozen(cols), _frozen(z)))
+        rgroups: dict[int, list[int]] = {}
+        for ri, r in enumerate(s.rigid):
+            if r.parts:
+                rgroups.setdefault(prog.block[r.name][1], []).append(ri)
+        rigid = []
+        for idx in rgroups.values():
+            cols = np.stack([prog.block_cols(s.rigid[i].name) for i in idx])
+            rigid.append(RigidGroup(tuple(idx), _frozen(cols), _frozen(prog.v_z[cols])))
+        at = np.flatnonzero(sprung)
+        return Projection(n_z, tuple(tuple(g) for g in rotations), tuple(beams), tuple(rigid),
+                          _frozen(prog.theta_z[at]), _frozen(at))
+
+    def generalised(self, s: Structure, tree: TreeBuilder, stacks: list[FloatArray],
+                    stiffness: FloatArray, elim: Elimination) -> tuple[FloatArray, FloatArray]:
+        """(n_q, n_q) ``K = P^T T_tree^T K_raw T_tree P`` and ``M`` the same, symmetric.
+
+        Each block's (symmetrised) projection on its support is summed straight into one
+        buffer: ``K`` and ``M`` (master rows and columns, q order), then ``K_z`` and
+        ``M_z`` at the slave rows (every column); ``X`` then corrects the columns the
+        closures involve (see :func:`_correct`). ``K`` and ``M`` are views of it.
+
+        Args:
+            s: the structure.
+            tree: its tree map at the pose.
+            stacks: per rotation group, its (2, B, n, n) world stiffnesses and masses.
+            stiffness: (n_theta,) the joint stiffnesses (stacked).
+            elim: the elimination of the closure (and condensation) equations.
+        """
+        m, sl = elim.masters, elim.slaves
+        n_q, r, n_z = m.size, sl.size, self.n_z
+        pz = np.empty(n_z, dtype=np.int64)  # z -> position: masters first (q), then slaves
+        pz[m] = np.arange(n_q)
+        pz[sl] = n_q + np.arange(r)
+        master = pz < n_q
+        s0 = n_q * n_q
+        rows = np.where(master, pz * n_q, 2 * s0 + (pz - n_q) * n_z)  # K's rows
+        to_m = np.where(master, s0, r * n_z)  # from K's rows to M's
+        # The pad index n_z (zero rows and columns of padded blocks) goes anywhere: + 0.0.
+        pz, master = np.append(pz, 0), np.append(master, True)
+        rows, to_m = np.append(rows, 0), np.append(to_m, 0)
+        dump = 2 * s0 + 2 * r * n_z  # (master row, slave column): their transposes are kept
+
+        def place(z: IntArray) -> tuple[IntArray, IntArray]:
+            f = rows[z][:, :, None] + pz[z][:, None, :]
+            g = f + to_m[z][:, :, None]
+            if r:
+                bad = master[z][:, :, None] & ~master[z][:, None, :]
+                f[bad] = g[bad] = dump
+            return f.ravel(), g.ravel()
+
+        V = tree.V
+        idx: list[IntArray] = [rows[self.spring_z] + pz[self.spring_z]]
+        val: list[FloatArray] = [stiffness[self.spring_at]]
+        for g in self.beams:
+            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, g.stack[1]]
+            nb, ke = g.cols.shape
+            A = V[:, g.cols.ravel()].reshape(6, nb, ke).transpose(1, 0, 2)
+            KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
+            top = A.transpose(0, 2, 1) @ KT[..., g.entry, :]
+            blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
+            blk = 0.5 * (blk + blk.swapaxes(-1, -2))
+            idx += place(g.z)
+            val += [blk[0].ravel(), blk[1].ravel()]
+        for rg in self.rigid:
+            nb, k = rg.cols.shape
+            A = V[:, rg.cols.ravel()].reshape(6, nb, k).transpose(1, 0, 2)
+            Mb = np.stack([_rigid_mass(s, i) for i in rg.index])
+            blk = A.transpose(0, 2, 1) @ Mb @ A
+            idx.append(place(rg.z)[1])
+            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
+        buf: FloatArray = np.bincount(np.concatenate(idx), np.concatenate(val),
+                                      minlength=dump + 1).astype(float, copy=False)
+        KM = buf[: 2 * s0].reshape(2, n_q, n_q)
+        _correct(KM, buf[2 * s0 : dump].reshape(2, r, n_z), elim.X)
+        return KM[0], KM[1]
+
+
+def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
+    """``K <- P^T A P`` in place, for ``K`` and ``M`` at once.
+
+    From ``K = A[m, m]`` and ``AS = A[s]`` (columns: masters, then slaves), ``A``
+    symmetric. With ``D = A[m, s] X[:, c]`` (``c``: the columns where ``X`` is not zero) and
+    ``G = X_c^T A[s, s] X_c``: rows ``c`` take ``D^T``, and ``D[c] + G`` more on the
+    columns ``c``; the columns ``c`` are then the rows' transpose (exactly symmetric).
+
+    Args:
+        KM: (2, n_q, n_q) ``K`` and ``M``.
+        AS: (2, r, n_z) their slave rows.
+        X: (r, n_q) ``z[slaves] = X q``.
+    """
+    n_q = KM.shape[1]
+    c = np.flatnonzero(X.any(axis=0)) if X.size else np.zeros(0, dtype=np.int64)
+    if not c.size:
+        return
+    Xc = X[:, c]
+    Dt = Xc.T @ AS[..., :n_q]  # (2, |c|, n_q)
+    rows = KM[:, c, :] + Dt
+    cc = Dt[..., c].transpose(0, 2, 1) + Xc.T @ (AS[..., n_q:] @ Xc)
+    cc = rows[..., c] + cc
+    rows[..., c] = 0.5 * (cc + cc.transpose(0, 2, 1))
+    KM[:, c, :] = rows
+    KM[..., c] = rows.transpose(0, 2, 1)
+
+
+def _other_z(prog: TreeProgram, b: Beam, e: int) -> IntArray:
+    """Tree coordinates of a link's raw rows other than its entry node's, in row order."""
+    m = b.nodes.shape[0]
+    z = [prog.node_z[(b.name, i)] + k for i in range(m) if i != e for k in range(6)]
+    if b.n_internal:
+        z += range(prog.internal_z[b.name], prog.internal_z[b.name] + b.n_internal)
+    return np.array(z, dtype=np.int64)
+
+
+def _rigid_mass(s: Structure, i: int) -> FloatArray:
+    r = s.rigid[i]
+    Mb = r.parts[0].at(r.reference)
+    for p in r.parts[1:]:
+        Mb = Mb + p.at(r.reference)
+    return Mb
 
 
 def raw_matrices(

@@ -5,6 +5,12 @@ beam hangs on through its parent joint) and joint coordinates. Along the tree, a
 displacement at the joint is its parent's plus ``H theta`` (eq. 8, ``H`` = the joint
 axes), and rigid offsets ``G`` carry it to the child's reference point (eq. 7,
 :func:`pinflex.core.joints.offset_rows`).
+
+Which z coordinates each body's rows involve depends on the topology only (a
+:class:`~pinflex.core.assembly.program.TreeProgram`, part of an assembly plan). Per pose,
+:class:`TreeBuilder` applies its offsets to all the bodies of a level of the tree at once,
+with the same arithmetic, column by column, as carrying each body's rows along the tree one
+joint after the other.
 """
 
 from __future__ import annotations
@@ -16,8 +22,11 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.layout import Layout
-from pinflex.core.joints import offset_rows
-from pinflex.core.structure import GROUND, Attachment, Joint, Structure
+from pinflex.core.assembly.points import PoseArrays
+from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.elimination import Elimination
+from pinflex.core.joints import offset_columns, offset_rows, offsets
+from pinflex.core.structure import GROUND, Attachment, Structure
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -41,59 +50,57 @@ class Tree:
 
 
 class TreeBuilder:
-    """Builds the tree map of a structure, as dense (6, n_z) row blocks per slaved body."""
+    """The tree map of a structure at its pose: every body's rows, compact (see module).
 
-    def __init__(self, s: Structure, layout: Layout, length: float) -> None:
+    Attributes:
+        V: (6, n_v) every body's block of rows (columns as the program says).
+        z_scale: (n_z,) 1 for a length, the robot's length for an angle.
+    """
+
+    def __init__(self, s: Structure, layout: Layout, prog: TreeProgram, pose: PoseArrays,
+                 length: float) -> None:
         self.s = s
         self.layout = layout
+        self.prog = prog
         self.beams = {b.name: b for b in s.beams}
         self.rigid = {r.name: r for r in s.rigid}
-        parent_joint = {j.child.body: j for j in s.joints}
-        self.entry_node = {b.name: b.nearest_node(parent_joint[b.name].child.point)
-                           for b in s.beams}
-        z_raw: list[int] = []
-        z_scale: list[float] = []
-        z_joint: list[int] = []
-        self.node_z: dict[tuple[str, int], int] = {}
-        self.internal_z: dict[str, int] = {}
-        for b in s.beams:
-            e = self.entry_node[b.name]
-            for i in range(b.nodes.shape[0]):
-                if i == e:
-                    continue
-                self.node_z[(b.name, i)] = len(z_raw)
-                base = layout.beam_offset[b.name] + 6 * i
-                z_raw.extend(range(base, base + 6))
-                z_scale.extend([1.0, 1.0, 1.0, length, length, length])
-                z_joint.extend([-1] * 6)
-            if b.n_internal:
-                self.internal_z[b.name] = len(z_raw)
-                base = layout.beam_offset[b.name] + 6 * b.nodes.shape[0]
-                z_raw.extend(range(base, base + b.n_internal))
-                z_scale.extend([1.0] * b.n_internal)
-                z_joint.extend([-1] * b.n_internal)
-        self.theta_z: dict[str, tuple[list[int], int]] = {}
-        for ji, j in enumerate(s.joints):
-            cols = list(range(j.dof))
-            self.theta_z[j.name] = (cols, len(z_raw))
-            base = layout.joint_offset[j.name]
-            z_raw.extend(base + c for c in cols)
-            rot = np.einsum("ij,ij->j", j.axes[3:], j.axes[3:]) > 0.25 if j.dof else []
-            z_scale.extend(length if rot[c] else 1.0 for c in cols)
-            z_joint.extend([ji] * len(cols))
-        self.n_z = len(z_raw)
-        self.z_raw = np.array(z_raw, dtype=np.int64)
-        self.z_scale = np.array(z_scale)
-        self.z_joint = np.array(z_joint, dtype=np.int64)
-        self.entry_rows: dict[str, FloatArray] = {}
-        self.body_rows: dict[str, FloatArray] = {}
-        for j in s.tree_order():
-            self._hang(j)
+        self.n_z = prog.n_z
+        self.z_raw = prog.z_raw
+        self.z_joint = prog.z_joint
+        self.node_z = prog.node_z
+        self.internal_z = prog.internal_z
+        self.theta_z = prog.theta_of
+        self.entry_node = prog.entry_node
+        z_scale = np.ones(prog.n_z)
+        z_scale[prog.node_rot] = length
+        H = pose.axes
+        rot = np.einsum("ij,ij->j", H[3:], H[3:]) > 0.25
+        z_scale[prog.theta_z[rot]] = length
+        self.z_scale = z_scale
+        P = pose.points
+        V = prog.v_init.copy()
+        for lv in prog.levels:
+            D = offsets(P[lv.d[0]], P[lv.d[1]]).reshape(3, -1, 3)  # d1, d2, d3 per joint
+            U = np.empty((6, lv.dst.size))
+            if lv.src.size:
+                W = offset_columns(V[:, lv.src], D[0][lv.port_j])
+                U[:, lv.port_at] = offset_columns(W, D[1][lv.port_j])
+            U[:, lv.theta_at] = H[:, lv.theta_h]
+            V[:, lv.dst] = offset_columns(U, D[2][lv.seg_j])
+        self.V = V
+
+    def block_rows(self, body: str) -> FloatArray:
+        """(6, n_z) rows of a body's displacement at its reference (a beam: its entry node)."""
+        out = np.zeros((6, self.n_z))
+        if body != GROUND:
+            cols = self.prog.block_cols(body)
+            out[:, self.prog.v_z[cols]] = self.V[:, cols]
+        return out
 
     def node_rows(self, beam: str, i: int) -> FloatArray:
         """(6, n_z) rows of the displacement of node ``i`` of a beam."""
         if i == self.entry_node[beam]:
-            return self.entry_rows[beam]
+            return self.block_rows(beam)
         out = np.zeros((6, self.n_z))
         z0 = self.node_z[(beam, i)]
         out[:, z0 : z0 + 6] = np.eye(6)
@@ -116,80 +123,63 @@ class TreeBuilder:
             return np.zeros((6, self.n_z))
         if att.body in self.rigid:
             r = self.rigid[att.body]
-            return offset_rows(att.point - r.reference, self.body_rows[att.body])
+            return offset_rows(att.point - r.reference, self.block_rows(att.body))
         b = self.beams[att.body]
         i = b.nearest_node(att.point)
         return offset_rows(att.point - b.nodes[i], self.node_rows(b.name, i))
 
-    def _hang(self, j: Joint) -> None:
-        p = j.child.point
-        # The parent's displacement carried to the child side of the joint (a prismatic
-        # joint's two sides are apart by its travel), then the joint's own motion there.
-        u = offset_rows(p - j.parent.point, self.port(j.parent))
-        cols, z0 = self.theta_z[j.name]
-        if cols:
-            u[:, z0 : z0 + len(cols)] += j.axes[:, cols]
-        child = j.child.body
-        if child in self.rigid:
-            self.body_rows[child] = offset_rows(self.rigid[child].reference - p, u)
-        else:
-            b = self.beams[child]
-            self.entry_rows[child] = offset_rows(b.nodes[self.entry_node[child]] - p, u)
-
     def tree(self) -> Tree:
         """The tree map (sparse); filled through a dense array when that is small."""
         if self.layout.n_raw * self.n_z <= 4_000_000:  # how to build it, not how to store it
-            return Tree(sp.csr_matrix(self.dense_tree()), self.z_raw, self.z_scale, self.z_joint)
-        return self._tree_sparse()
+            T = sp.csr_matrix(self.dense_tree())
+        else:
+            p = self.prog
+            vals = self.V[:, p.blk_v]
+            nz = vals != 0.0
+            rows = np.concatenate([p.blk_rows[nz], p.z_raw])
+            cols = np.concatenate([p.blk_z[nz], np.arange(self.n_z)])
+            data = np.concatenate([vals[nz], np.ones(self.n_z)])
+            T = sp.csr_matrix((data, (rows, cols)), shape=(self.layout.n_raw, self.n_z))
+        return Tree(T, self.z_raw, self.z_scale, self.z_joint)
+
+    def dense_map(self, elim: Elimination) -> FloatArray:
+        """(n_raw, n_q) ``elim.apply(self.dense_tree())``, the same numbers.
+
+        Without the (n_raw, n_z) tree map: each entry goes to its master's column, and the
+        rows that involve a slave take ``S X`` (``S``: their slave columns), as there.
+        """
+        p = self.prog
+        m, sl = elim.masters, elim.slaves
+        n_q = m.size
+        pos = np.full(self.n_z, -1, dtype=np.int64)
+        pos[m] = np.arange(n_q)
+        T = np.zeros((self.layout.n_raw, n_q))
+        T[self.z_raw[m], np.arange(n_q)] = 1.0
+        vals = self.V[:, p.blk_v]
+        q = pos[p.blk_z]
+        master = q >= 0
+        T[p.blk_rows[master], q[master]] = vals[master]
+        if sl.size:
+            pos[sl] = np.arange(sl.size)
+            slave = ~master & (vals != 0.0)
+            rows = np.concatenate([self.z_raw[sl], p.blk_rows[slave]])
+            cols = np.concatenate([np.arange(sl.size), pos[p.blk_z[slave]]])
+            data = np.concatenate([np.ones(sl.size), vals[slave]])
+            hit = np.unique(rows)
+            S = np.zeros((hit.size, sl.size))
+            S[np.searchsorted(hit, rows), cols] = data
+            if hit.size == T.shape[0]:
+                T += S @ elim.X
+            else:
+                T[hit] += S @ elim.X
+        return T
 
     def dense_tree(self) -> FloatArray:
         """(n_raw, n_z) the tree map as a dense array (for small models)."""
-        lay = self.layout
-        T = np.zeros((lay.n_raw, self.n_z))
-        for name, blk in self.entry_rows.items():
-            o = lay.beam_offset[name] + 6 * self.entry_node[name]
-            T[o : o + 6] = blk
-        for name, blk in self.body_rows.items():
-            o = lay.rigid_offset[name]
-            T[o : o + 6] = blk
+        T = np.zeros((self.layout.n_raw, self.n_z))
+        p = self.prog
+        T[p.blk_rows, p.blk_z] = self.V[:, p.blk_v]
         # Each z coordinate is one raw coordinate (a non-entry node's, an internal or a
         # joint coordinate: rows the blocks above do not write): ones at (z_raw[k], k).
         T[self.z_raw, np.arange(self.n_z)] = 1.0
         return T
-
-    def _tree_sparse(self) -> Tree:
-        lay = self.layout
-        rows: list[IntArray] = []
-        cols: list[IntArray] = []
-        vals: list[FloatArray] = []
-
-        def put(base: int, block: FloatArray) -> None:
-            r, c = np.nonzero(block)
-            rows.append(base + r)
-            cols.append(c)
-            vals.append(block[r, c])
-
-        for name, blk in self.entry_rows.items():
-            put(lay.beam_offset[name] + 6 * self.entry_node[name], blk)
-        for name, blk in self.body_rows.items():
-            put(lay.rigid_offset[name], blk)
-        for (name, i), z0 in self.node_z.items():
-            base = lay.beam_offset[name] + 6 * i
-            rows.append(base + np.arange(6))
-            cols.append(z0 + np.arange(6))
-            vals.append(np.ones(6))
-        for name, z0 in self.internal_z.items():
-            b = self.beams[name]
-            rows.append(lay.beam_offset[name] + 6 * b.nodes.shape[0] + np.arange(b.n_internal))
-            cols.append(z0 + np.arange(b.n_internal))
-            vals.append(np.ones(b.n_internal))
-        for j in self.s.joints:
-            jc, z0 = self.theta_z[j.name]
-            rows.append(lay.joint_offset[j.name] + np.array(jc, dtype=np.int64))
-            cols.append(z0 + np.arange(len(jc)))
-            vals.append(np.ones(len(jc)))
-        T = sp.csr_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(lay.n_raw, self.n_z),
-        )
-        return Tree(T, self.z_raw, self.z_scale, self.z_joint)

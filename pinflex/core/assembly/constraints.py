@@ -1,0 +1,184 @@
+"""The equations ``C z = 0`` eliminated from the tree coordinates, over an assembly plan.
+
+* Loop closures (eqs. 7-8 at both attachments): ``port(a) - port(b) = 0``, 6 rows for a
+  weld, the 3 translations for a ball.
+* With the ``condensed`` formulation, the strain-energy rows of
+  :mod:`pinflex.core.condensation` (``H_i^T f_i = 0`` at each passive joint next to a link).
+
+Which columns each row can involve and where it goes is the topology's business
+(:class:`ClosureProgram`, :class:`CondensationProgram`); the numbers are the pose's, with
+the same arithmetic as :meth:`TreeBuilder.port <pinflex.core.assembly.tree.TreeBuilder.port>`
+and :func:`pinflex.core.condensation.condensation_rows`, entry by entry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pinflex.core.assembly.links import BeamMatrices
+from pinflex.core.assembly.points import PointTable, PoseArrays
+from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.tree import TreeBuilder
+from pinflex.core.joints import offset_columns, offsets, rigid_offset
+from pinflex.core.structure import GROUND, Structure
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+def _ints(x: list[int] | list[tuple[int, int]]) -> IntArray:
+    a = np.array(x, dtype=np.int64)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class ClosureProgram:
+    """Where the loop-closure rows come from and go.
+
+    Attributes:
+        n_rows: number of closure equations (6 per weld, 3 per ball).
+        src: columns of the tree's ``V`` gathered (every attachment's body rows).
+        d: (2, n_sides) point rows: side offset ``p[0] - p[1]`` (attachment - body point).
+        side: (n_src,) side of each gathered column.
+        rows_a, z_a, k_a, at_a: each ``a``-side entry: its row of C, its z column, its
+            component (0-5) and its gathered column.
+        rows_b, z_b, k_b, at_b: the same for the ``b`` sides (subtracted).
+        support: sorted z columns any closure row involves.
+    """
+
+    n_rows: int
+    src: IntArray
+    d: IntArray
+    side: IntArray
+    rows_a: IntArray
+    z_a: IntArray
+    k_a: IntArray
+    at_a: IntArray
+    rows_b: IntArray
+    z_b: IntArray
+    k_b: IntArray
+    at_b: IntArray
+    support: IntArray
+
+    @staticmethod
+    def of(s: Structure, table: PointTable, prog: TreeProgram,
+           closure_node: Mapping[tuple[int, int], int]) -> ClosureProgram:
+        """The program of ``s``'s closures.
+
+        Args:
+            s: the structure.
+            table: its point table.
+            prog: its tree program.
+            closure_node: (closure, side 0/1) -> node of the beam it is attached to.
+        """
+        beams = {b.name: i for i, b in enumerate(s.beams)}
+        refs = {r.name: table.ref0 + i for i, r in enumerate(s.rigid)}
+        src: list[int] = []
+        d: list[tuple[int, int]] = []
+        side: list[int] = []
+        ent: tuple[list[list[int]], list[list[int]]] = ([[], [], [], []], [[], [], [], []])
+        row0 = 0
+        for ci, c in enumerate(s.closures):
+            nr = 6 if c.kind == "6d" else 3
+            for si, (att, prow) in enumerate(((c.a, table.closure_a0 + ci),
+                                              (c.b, table.closure_b0 + ci))):
+                if att.body == GROUND:
+                    continue
+                if att.body in beams:
+                    i = closure_node[(ci, si)]
+                    pt = int(table.node0[beams[att.body]]) + i
+                    if i == prog.entry_node[att.body]:
+                        cols = prog.block_cols(att.body).tolist()
+                    else:
+                        v = prog.ident[(att.body, i)]
+                        cols = list(range(v, v + 6))
+                else:
+                    pt, cols = refs[att.body], prog.block_cols(att.body).tolist()
+                e = ent[si]
+                for n, v in enumerate(cols):
+                    for k in range(nr):
+                        e[0].append(row0 + k)
+                        e[1].append(int(prog.v_z[v]))
+                        e[2].append(k)
+                        e[3].append(len(src) + n)
+                side += [len(d)] * len(cols)
+                src += cols
+                d.append((prow, pt))
+            row0 += nr
+        (ra, za, ka, aa), (rb, zb, kb, ab) = ent
+        return ClosureProgram(
+            n_rows=row0, src=_ints(src), d=_ints(d).reshape(-1, 2).T.copy(), side=_ints(side),
+            rows_a=_ints(ra), z_a=_ints(za), k_a=_ints(ka), at_a=_ints(aa),
+            rows_b=_ints(rb), z_b=_ints(zb), k_b=_ints(kb), at_b=_ints(ab),
+            support=_ints(sorted(set(za) | set(zb))),
+        )
+
+    def rows(self, tree: TreeBuilder, pose: PoseArrays) -> FloatArray:
+        """(n_rows, n_z) the closure equations at this pose."""
+        C = np.zeros((self.n_rows, tree.n_z))
+        if self.src.size:
+            P = pose.points
+            W = offset_columns(tree.V[:, self.src], offsets(P[self.d[0]], P[self.d[1]])[self.side])
+            C[self.rows_a, self.z_a] = W[self.k_a, self.at_a]
+            C[self.rows_b, self.z_b] -= W[self.k_b, self.at_b]
+        return C
+
+
+@dataclass(frozen=True)
+class CondensationProgram:
+    """The ``condensed`` formulation's rows: one block per passive joint next to a link.
+
+    Attributes:
+        targets: (joint index, beam name, node of the beam at the joint) per block.
+        link: beam -> (raw rows, z columns) of the ones of its rows of the tree map, and
+            (raw rows (6, k), z columns (6, k), columns of ``V`` (k,)) of its entry block.
+    """
+
+    targets: tuple[tuple[int, str, int], ...]
+    link: Mapping[str, tuple[IntArray, IntArray, IntArray, IntArray, IntArray]]
+
+    @staticmethod
+    def of(s: Structure, prog: TreeProgram, targets: list[tuple[int, str, int]]
+           ) -> CondensationProgram:
+        """The program of ``s``'s condensation rows for these targets."""
+        beams = {b.name: b for b in s.beams}
+        link = {}
+        for name in dict.fromkeys(t[1] for t in targets):
+            b = beams[name]
+            e = prog.entry_node[name]
+            one_r = [6 * i + k for i in range(b.nodes.shape[0]) if i != e for k in range(6)]
+            one_z = [prog.node_z[(name, i)] + k for i in range(b.nodes.shape[0]) if i != e
+                     for k in range(6)]
+            if b.n_internal:
+                m6 = 6 * b.nodes.shape[0]
+                one_r += range(m6, m6 + b.n_internal)
+                one_z += range(prog.internal_z[name], prog.internal_z[name] + b.n_internal)
+            cols = prog.block_cols(name)
+            blk_r = np.repeat(6 * e + np.arange(6), cols.size).reshape(6, -1)
+            blk_z = np.broadcast_to(prog.v_z[cols], blk_r.shape).copy()
+            link[name] = (_ints(one_r), _ints(one_z), blk_r, blk_z, cols)
+        return CondensationProgram(tuple(targets), link)
+
+    def rows(self, s: Structure, tree: TreeBuilder, mats: dict[str, BeamMatrices]
+             ) -> list[FloatArray]:
+        """One (dof_j, n_z) block per condensed joint (see :mod:`pinflex.core.condensation`)."""
+        out = []
+        beams = tree.beams
+        L: dict[str, FloatArray] = {}
+        for ji, name, i in self.targets:
+            if name not in L:
+                one_r, one_z, blk_r, blk_z, cols = self.link[name]
+                rows = np.zeros((beams[name].size, tree.n_z))
+                rows[one_r, one_z] = 1.0
+                rows[blk_r, blk_z] = tree.V[:, cols]
+                L[name] = rows
+            j = s.joints[ji]
+            f = mats[name].K[6 * i : 6 * i + 6] @ L[name]
+            Hi = rigid_offset(beams[name].nodes[i] - j.child.point) @ j.axes
+            out.append(Hi.T @ f)
+        return out
