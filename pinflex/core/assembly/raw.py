@@ -62,12 +62,12 @@ class BeamGroup:
 
 @dataclass(frozen=True)
 class RigidGroup:
-    """Rigid bodies with mass and equal supports.
+    """The rigid bodies with mass, projected together.
 
     Attributes:
         index: their indices in ``structure.rigid``.
-        cols: (B, k) columns of ``V`` of each body's block.
-        z: (B, k) their z coordinates.
+        cols: (B, k) columns of ``V`` of each body's block (padded with the zero column).
+        z: (B, k) their z coordinates (``n_z`` for the pad).
     """
 
     index: tuple[int, ...]
@@ -119,14 +119,13 @@ class Projection:
             z = np.concatenate([prog.v_z[cols], z_other], axis=1)
             beams.append(BeamGroup(tuple(idx), stack, _frozen(entry), _frozen(other),
                                    _frozen(cols), _frozen(z)))
-        rgroups: dict[int, list[int]] = {}
-        for ri, r in enumerate(s.rigid):
-            if r.parts:
-                rgroups.setdefault(prog.block[r.name][1], []).append(ri)
+        massive = [ri for ri, r in enumerate(s.rigid) if r.parts]
         rigid = []
-        for idx in rgroups.values():
-            cols = np.stack([prog.block_cols(s.rigid[i].name) for i in idx])
-            rigid.append(RigidGroup(tuple(idx), _frozen(cols), _frozen(prog.v_z[cols])))
+        if massive:
+            blocks = [prog.block_cols(s.rigid[i].name) for i in massive]
+            k = max(c.size for c in blocks)
+            cols = np.stack([np.concatenate([c, np.full(k - c.size, prog.zero)]) for c in blocks])
+            rigid.append(RigidGroup(tuple(massive), _frozen(cols), _frozen(prog.v_z[cols])))
         at = np.flatnonzero(sprung)
         return Projection(n_z, tuple(tuple(g) for g in rotations), tuple(beams), tuple(rigid),
                           _frozen(prog.theta_z[at]), _frozen(at))
@@ -185,7 +184,7 @@ class Projection:
         for rg in self.rigid:
             nb, k = rg.cols.shape
             A = V[:, rg.cols.ravel()].reshape(6, nb, k).transpose(1, 0, 2)
-            Mb = np.stack([_rigid_mass(s, i) for i in rg.index])
+            Mb = _rigid_masses(s, rg.index)
             blk = A.transpose(0, 2, 1) @ Mb @ A
             idx.append(place(rg.z)[1])
             val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
@@ -232,12 +231,31 @@ def _other_z(prog: TreeProgram, b: Beam, e: int) -> IntArray:
     return np.array(z, dtype=np.int64)
 
 
-def _rigid_mass(s: Structure, i: int) -> FloatArray:
-    r = s.rigid[i]
-    Mb = r.parts[0].at(r.reference)
-    for p in r.parts[1:]:
-        Mb = Mb + p.at(r.reference)
-    return Mb
+def _rigid_masses(s: Structure, index: tuple[int, ...]) -> FloatArray:
+    """(B, 6, 6) each body's mass at its reference: ``Inertia.at`` of its parts, summed.
+
+    The same numbers as :meth:`pinflex.core.inertia.Inertia.at`, all parts at once.
+    """
+    parts = [(n, p) for n, i in enumerate(index) for p in s.rigid[i].parts]
+    ref = np.array([s.rigid[index[n]].reference for n, _ in parts], dtype=float)
+    d = np.array([p.com for _, p in parts], dtype=float) - ref
+    G = np.zeros((len(parts), 6, 6))  # rigid_offset(d): I, and -skew(d) at the top right
+    G[:, np.arange(6), np.arange(6)] = 1.0
+    G[:, 0, 3] = G[:, 1, 4] = G[:, 2, 5] = -0.0
+    G[:, 0, 4], G[:, 0, 5], G[:, 1, 5] = d[:, 2], -d[:, 1], d[:, 0]
+    G[:, 1, 3], G[:, 2, 3], G[:, 2, 4] = -d[:, 2], d[:, 1], -d[:, 0]
+    D = np.zeros((len(parts), 6, 6))  # Inertia.dyad
+    D[:, :3, :3] = np.array([p.mass for _, p in parts], dtype=float)[:, None, None] * np.eye(3)
+    D[:, 3:, 3:] = np.array([p.inertia for _, p in parts], dtype=float)
+    Mp = G.transpose(0, 2, 1) @ D @ G
+    if len(parts) == len(index):
+        return Mp
+    out = np.zeros((len(index), 6, 6))
+    first = [True] * len(index)
+    for k, (n, _) in enumerate(parts):
+        out[n] = Mp[k] if first[n] else out[n] + Mp[k]
+        first[n] = False
+    return out
 
 
 def raw_matrices(
