@@ -120,7 +120,7 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
     with one_blas_thread():  # as the analysis runs them
         qs = [solve_pose(robot, p).q for p in ps]
         ss = [structure_at(robot, q, opts) for q in qs]
-        sols = [solve_structure(s, N, opts, sizing) for s in ss]
+        sols = [solve_structure(s, N, opts, sizing, robot.cache) for s in ss]
         kept = [np.flatnonzero(np.any(e.shapes != 0.0, axis=1)) for _, e, _ in sols]
         subs = [(a.K[np.ix_(k, k)], a.M[np.ix_(k, k)], a.mechanisms[k])
                 for (a, _, _), k in zip(sols, kept, strict=True)]
@@ -130,9 +130,10 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
 
         t = {"loop closure": each(lambda i: solve_pose(robot, ps[i])),
              "structure at the pose": each(lambda i: structure_at(robot, qs[i], opts)),
-             "assembly": each(lambda i: assemble(sols[i][0].structure)),
+             "assembly": each(lambda i: assemble(sols[i][0].structure, plans=robot.cache)),
              "eigensolve": each(lambda i: modal_solve(*subs[i][:2], N, subs[i][2])),
-             "solve_structure": each(lambda i: solve_structure(ss[i], N, opts, sizing))}
+             "solve_structure": each(lambda i: solve_structure(ss[i], N, opts, sizing,
+                                                                robot.cache))}
     rest = t["solve_structure"] - t["assembly"] - t["eigensolve"]
     print(f"  stages per pose [ms], eigensolve on {sorted({k.size for k in kept})} DOFs: "
           + ", ".join(f"{k} {v:.2f}" for k, v in t.items())

@@ -203,6 +203,10 @@ def solve_auto(
     Returns:
         (assembly, eigenpairs over all its coordinates (zero on those not kept), bounds).
     """
+    if start:
+        got = _sized(s, assemble, eigen, start, tolerance)
+        if got is not None:
+            return got
     cap = CAP
     while start and cap < max(start.values()):  # the caps a sizing solve went through
         cap = 4 * cap
@@ -245,6 +249,30 @@ def solve_auto(
             return a, eig, est
         tried = cap
         cap = 4 * cap
+
+
+def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
+           eigen: Callable[[Assembly, NDArray[np.int64]], Eigen], start: Mapping[str, int],
+           tolerance: float) -> tuple[Assembly, Eigen, FloatArray] | None:
+    """The first trial of a sized robot: each link assembled with its ``start`` modes.
+
+    The same model as the trial over a :data:`CAP` assembly (a truncated family is the
+    leading block of the full one), assembled smaller. None if the bound or the band
+    fails: :func:`solve_auto` then grows it over a larger assembly.
+    """
+    ks = _whole({b.name: b for b in s.beams if family_size(b)},
+                {b.name: min(start.get(b.name, family_size(b)), family_size(b))
+                 for b in s.beams if family_size(b)})
+    st = replace(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
+                                for b in s.beams))
+    a = assemble(st)
+    eig = eigen(a, np.arange(a.n))
+    est = error_estimates(a, eig.omega2, eig.shapes)
+    if est.size and (float(est.max()) > tolerance or not _band_kept(s, eig.omega2, ks)):
+        log.debug("automatic reduction: the sized trial's bound %.3g fails; grown",
+                  float(est.max()))
+        return None
+    return a, eig, est
 
 
 MARGIN = 0.5
