@@ -116,7 +116,7 @@ def solve_structure(s: Structure, n: int, opts: Options,
 
     continuous = any(b.kind == "continuous" for b in s.beams)
     if opts.reduce == AUTO and not continuous and any(b.reduction is not None for b in s.beams):
-        return solve_auto(s, asm, eigen, start=sizing)
+        return solve_auto(s, asm, eigen, opts.tolerance, start=sizing)
     a = asm(s)
     eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
@@ -133,6 +133,7 @@ def modes(
     stiffness: Mapping[str, JointStiffness] | None = None,
     reduce: int | bool | str | None = None,
     *,
+    tolerance: float | None = None,
     options: Options | None = None,
     q: Any = None,
 ) -> ModalResult:
@@ -153,6 +154,8 @@ def modes(
         reduce: ``"auto"`` (default: each meshed link reduced onto its attachment nodes
             with the modes the band needs, an error bound per mode in the result),
             ``False`` (the full mesh as given) or K (Craig-Bampton, K modes per link).
+        tolerance: with ``reduce="auto"``, the bound on each mode's relative frequency
+            error against the full mesh (default 1e-4); larger is faster.
         options: the analysis options; the shortcuts above are applied on top.
         q: (nq,) a Pinocchio configuration the caller already has (instead of ``pose``):
             the loops are checked there, not solved again.
@@ -165,7 +168,8 @@ def modes(
             ClosureError naming the closure and the gap), nothing elastic.
     """
     opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
-                        lumped=lumped, stiffness=stiffness, reduce=reduce)
+                        lumped=lumped, stiffness=stiffness, reduce=reduce,
+                        tolerance=tolerance)
     return _modes(robot, pose, n, opts, q=q)[0]
 
 
@@ -250,7 +254,7 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
         robot.cache[key] = None
         return None
     a, eig, _ = solve_structure(s, n, opts, plan_cache=robot.cache)
-    sizing = link_sizing(a, eig)
+    sizing = link_sizing(a, eig, opts.tolerance)
     log.debug("automatic reduction: first trial %s link modes", sizing)
     robot.cache[key] = sizing
     return sizing

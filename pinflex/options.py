@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from pinflex.core.assembly import FORMULATIONS
+from pinflex.core.autoreduce import ROUNDOFF, TOLERANCE
 from pinflex.errors import ConfigError
 from pinflex.io.package import BEAMS, LOCKED, MAX_STIFFNESS
 
@@ -59,6 +60,27 @@ def check_reduce(value: object, what: str = "reduce") -> int | bool | str:
     return int(value)  # type: ignore[call-overload]
 
 
+MAX_TOLERANCE = 0.1
+"""Largest ``tolerance``: a 10 % bound is already more than a model's own uncertainty."""
+
+
+def check_tolerance(value: object, what: str = "tolerance") -> float:
+    """A relative frequency error bound in [10 x ROUNDOFF, MAX_TOLERANCE] (None: the default).
+
+    Raises:
+        ConfigError: anything else, naming the value and the valid range.
+    """
+    if value is None:
+        return TOLERANCE
+    lo = 10.0 * ROUNDOFF  # below it the bound is the eigensolver's round-off
+    v = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        else math.nan
+    if not (math.isfinite(v) and lo <= v <= MAX_TOLERANCE):
+        raise ConfigError(f"{what} = {value!r} must be a relative frequency error from "
+                          f"{lo:g} to {MAX_TOLERANCE:g} (default {TOLERANCE:g})")
+    return v
+
+
 def check_stiffness(joint: str, value: object, what: str = "stiffness") -> JointStiffness:
     """A joint stiffness: a finite number >= 0 [N/m or N m/rad] or ``"locked"``.
 
@@ -95,6 +117,9 @@ class Options:
             ``False``: the full mesh as given; a whole number K >= 0: Craig-Bampton with
             K fixed-interface modes per link (0: Guyan; ``False`` is not 0). None (not
             given) is the default.
+        tolerance: with ``reduce="auto"``, the bound on every requested mode's relative
+            frequency error against the full mesh that the reduction keeps to (default
+            1e-4; a larger one keeps fewer link modes: faster). Ignored otherwise.
     """
 
     formulation: str = "exact"
@@ -103,6 +128,7 @@ class Options:
     lumped: bool = False
     stiffness: tuple[tuple[str, JointStiffness], ...] = field(default=())
     reduce: int | bool | str | None = AUTO
+    tolerance: float = TOLERANCE
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -113,6 +139,7 @@ class Options:
         if self.elements is not None:
             object.__setattr__(self, "elements", check_count(self.elements, "elements", 1))
         object.__setattr__(self, "reduce", check_reduce(self.reduce))
+        object.__setattr__(self, "tolerance", check_tolerance(self.tolerance))
         if not isinstance(self.lumped, bool):
             raise ConfigError(f"lumped = {self.lumped!r} must be true or false")
         st = self.stiffness
@@ -127,7 +154,7 @@ class Options:
     def _key(self) -> tuple[object, ...]:
         # reduce=False and reduce=0 are equal in Python (False == 0): not here.
         return (self.formulation, self.beam, self.elements, self.lumped, self.stiffness,
-                type(self.reduce).__name__, self.reduce)
+                type(self.reduce).__name__, self.reduce, self.tolerance)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Options) and self._key() == other._key()

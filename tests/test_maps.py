@@ -209,6 +209,8 @@ def test_other_arguments_refused(robot: pinflex.Robot, tmp_path: Path) -> None:
         maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=3, out=out)
     with pytest.raises(PinflexError, match="other arguments"):
         maps.map(robot, grid={"mot1": [0.0, 0.2]}, n=2, out=out)
+    with pytest.raises(PinflexError, match="other arguments"):  # another accuracy
+        maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=2, out=out, options={"tolerance": 1e-3})
     bad = tmp_path / "other.csv"
     bad.write_text("a,b\n1,2\n")
     with pytest.raises(PinflexError, match="not a pinflex map file"):

@@ -14,6 +14,7 @@ import pytest
 
 import pinflex
 from pinflex.core.autoreduce import CAP, TOLERANCE
+from pinflex.errors import ConfigError
 
 POSES = {
     "stewart": [{"mot_1": 0.01, "mot_2": -0.015, "mot_4": 0.02}, {"mot_3": -0.02},
@@ -113,3 +114,48 @@ def test_truncations_keep_repeated_link_modes_whole() -> None:
         w = b.reduction.omega2
         assert whole_clusters(w, b.n_internal) == b.n_internal
         assert whole_clusters(w, sizing[b.name]) == sizing[b.name]
+
+
+def test_tolerance_trades_accuracy_for_size() -> None:
+    """``tolerance`` is the bound the automatic reduction keeps to: 1e-3 keeps fewer link
+    modes than the default 1e-4 (a smaller eigenproblem), and every mode stays within the
+    bound it states of the full mesh (reference: pinflex's full mesh, reduce=False)."""
+    robot = pinflex.load("stewart")
+    pose = POSES["stewart"][1]
+    full = pinflex.modes(robot, pose, n=10, elements=10, reduce=False)
+    tight = pinflex.modes(robot, pose, n=10, elements=10)
+    loose = pinflex.modes(robot, pose, n=10, elements=10, tolerance=1e-3)
+    assert loose.assembly.n < tight.assembly.n
+    err = np.abs(loose.frequencies_hz / full.frequencies_hz - 1)
+    assert np.all(err <= loose.error_estimate + 1e-12)
+    assert np.all(loose.error_estimate <= 1e-3)
+    assert float(loose.error_estimate.max()) > TOLERANCE  # it did use the room given
+    again = pinflex.modes(robot, pose, n=10, elements=10)  # sizings cached per tolerance
+    np.testing.assert_array_equal(again.frequencies_hz, tight.frequencies_hz)
+
+
+@pytest.mark.parametrize("bad", [0, -1e-3, 0.5, float("nan"), True, "1e-3"])
+def test_tolerance_out_of_range_is_refused(bad: object) -> None:
+    with pytest.raises(ConfigError, match=r"tolerance = .* must be a relative "
+                                                  r"frequency error from 1e-07 to 0\.1"):
+        pinflex.Options(tolerance=bad)  # type: ignore[arg-type]
+
+
+def test_tolerance_on_the_command_line() -> None:
+    import subprocess
+    import sys
+
+    ok = subprocess.run([sys.executable, "-m", "pinflex", "modes", "fivebar", "-n", "3",
+                         "--tolerance", "1e-3", "--json"], capture_output=True, text=True,
+                        timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    import json
+
+    out = json.loads(ok.stdout)
+    assert len(out["modes"]) == 3 and max(out["error_estimate"]) <= 1e-3
+    bad = subprocess.run([sys.executable, "-m", "pinflex", "modes", "fivebar",
+                          "--tolerance", "2"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "pinflex: error: tolerance = 2.0 must be a relative frequency error from 1e-07 to "
+        "0.1 (default 0.0001)"]

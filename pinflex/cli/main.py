@@ -41,6 +41,9 @@ def _parser() -> argparse.ArgumentParser:
                         "(default: automatic, with an error bound per mode)")
     m.add_argument("--no-reduce", action="store_true",
                    help="analyse the full mesh as given (no automatic reduction)")
+    m.add_argument("--tolerance", type=float, default=None, metavar="REL",
+                   help="automatic reduction: bound on each mode's relative frequency error "
+                        "against the full mesh (default 1e-4; larger is faster)")
     m.add_argument("--elements", type=count("--elements", 1), default=None,
                    help="elements per flexible link")
     m.add_argument("--lumped", action="store_true", help="lumped beam mass")
@@ -132,7 +135,8 @@ def _modes(args: argparse.Namespace) -> int:
     stiff = stiffness_pairs(args.stiffness)
     options = pinflex.Options(formulation=args.formulation, beam=args.beam,
                               elements=args.elements, lumped=args.lumped,
-                              stiffness=stiff, reduce=reduce_arg(args))  # type: ignore[arg-type]
+                              stiffness=stiff, reduce=reduce_arg(args),  # type: ignore[arg-type]
+                              tolerance=args.tolerance)
     res = pinflex.modes(robot, pose=pose, n=args.n, options=options)  # type: ignore[arg-type]
     for i, m in enumerate(res.mechanisms):
         print(f"pinflex: zero-stiffness motion {i + 1}: {m.describe()}", file=sys.stderr)

@@ -65,6 +65,9 @@ def add_map_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "(default: automatic, with an error bound per mode)")
     m.add_argument("--no-reduce", action="store_true",
                    help="analyse the full mesh as given (no automatic reduction)")
+    m.add_argument("--tolerance", type=float, default=None, metavar="REL",
+                   help="automatic reduction: bound on each mode's relative frequency error "
+                        "against the full mesh (default 1e-4; larger is faster)")
     m.add_argument("--closures", help="robot.yaml (Extended URDF) path")
     m.add_argument("--flex", help="flex.toml path")
     m.add_argument("--package-dir", action="append", metavar="DIR",
@@ -137,7 +140,8 @@ def run_map(args: argparse.Namespace) -> int:
         robot = load(args.robot, closures=args.closures, flex=args.flex,
                      package_dir=args.package_dir)
         options = {k: v for k, v in (("beam", args.beam), ("elements", args.elements),
-                                     ("reduce", reduce_arg(args))) if v is not None}
+                                     ("reduce", reduce_arg(args)),
+                                     ("tolerance", args.tolerance)) if v is not None}
         progress = bool(args.progress) or sys.stderr.isatty()
         res = run(robot, grid=grid, platform=platform, frame=args.frame, n=args.n,
                   pose=pose_arg(args.pose), formulation=args.formulation, options=options,

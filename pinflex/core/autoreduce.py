@@ -72,23 +72,22 @@ def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReductio
     nbs = [n_boundary(b) for b in links]
     rows = np.concatenate([a.layout.beam_offset[b.name] + np.arange(nb)
                            for b, nb in zip(links, nbs, strict=True)])
-    ub_all = np.asarray(a.T[rows] @ shapes)  # (sum nb, n) world axes, one product
-    out = []
-    o = 0
-    for b, nb in zip(links, nbs, strict=True):
-        ub = ub_all[o : o + nb].reshape(-1, 3, n)
-        o += nb
-        R = b.axes if b.axes is not None else np.eye(3)
-        out.append((b.name, cast(LinkReduction, b.reduction),
-                    np.matmul(R, ub).reshape(nb, n)))
-    return out
+    ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)  # world axes, one product
+    R = np.stack([b.axes if b.axes is not None else np.eye(3) for b in links])
+    ul = np.matmul(np.repeat(R, [nb // 3 for nb in nbs], axis=0), ub).reshape(-1, n)
+    ends = np.cumsum(nbs)
+    return [(b.name, cast(LinkReduction, b.reduction), ul[e - nb : e])
+            for b, nb, e in zip(links, nbs, ends, strict=True)]
 
 
 def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, float]:
-    """(n,) ``u^T E_k u`` keeping the first ``k`` modes of the link, and the cut."""
-    g = np.sum(ul * (red.G @ ul), axis=0)
-    c = red.C[:k] @ ul  # (k, n)
-    q = g - np.sum(c * c / red.omega2[:k, None], axis=0)
+    """(..., n) ``u^T E_k u`` keeping the first ``k`` modes of the link, and the cut.
+
+    ``ul``: (..., nb, n) boundary motions of links of this family (one or a stack).
+    """
+    g = np.sum(ul * (red.G @ ul), axis=-2)
+    c = red.C[:k] @ ul  # (..., k, n)
+    q = g - np.sum(c * c / red.omega2[:k, None], axis=-2)
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
     return np.clip(q, 0.0, None), cut
 
@@ -124,16 +123,20 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
     theta = np.clip(omega2, 0.0, None)
     lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
     quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
-    reduced = False
+    # Links of one family keeping the same modes (equal links of a symmetric robot) are
+    # taken together: their family's G and C are the same arrays.
+    groups: dict[tuple[int, int], tuple[LinkReduction, list[FloatArray]]] = {}
     for name, red, ul in _link_terms(a, shapes) if terms is None else terms:
-        reduced = True
         k = red.omega2.size if kept is None else kept[name]
-        q, cut = _forms(red, ul, k)
-        lin += q
-        gap = 1.0 - theta / cut
-        quad += np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
-    if not reduced:
+        groups.setdefault((id(red.G), k), (red, []))[1].append(ul)
+    if not groups:
         return np.zeros(n)
+    for (_, k), (red, uls) in groups.items():
+        q, cut = _forms(red, np.stack(uls), k)
+        qs = q.sum(axis=0)
+        lin += qs
+        gap = 1.0 - theta / cut
+        quad += np.where(gap > 0.0, qs / np.where(gap > 0.0, gap, 1.0), np.inf)
     return np.maximum(_bound(theta, lin, quad), ROUNDOFF)
 
 

@@ -36,6 +36,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pinflex.core.autoreduce import TOLERANCE
 from pinflex.errors import ConfigError, PinflexError
 from pinflex.maps.files import FORMAT, MapArrays
 from pinflex.maps.grid import MAX_POSES, PLATFORM_AXES, check_axes
@@ -198,7 +199,7 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
         "stiffness_entry": stiffness_entry if stiffness_frame else None, "track": track,
     }
     key_src = {**header, "values": [v.tolist() for v in values], "base": sorted(base.items()),
-               "options": repr(opts),
+               "options": _options_key(opts),
                "robot_hash": _robot_fingerprint(robot)}
     header["hash"] = hashlib.sha256(json.dumps(key_src, sort_keys=True, default=str)
                                     .encode()).hexdigest()
@@ -310,3 +311,15 @@ def _put(arrays: MapArrays, tracker: ModeTracker | None, o: Outcome) -> None:
             arrays.tracked[idx] = o.frequencies
     if o.reason:
         arrays.errors[o.flat] = o.reason
+
+
+def _options_key(opts: Options) -> str:
+    """The options' part of a map's hash.
+
+    Their repr, without the fields added since 0.1.0 while those have their default value
+    (so that maps written by 0.1.0 still resume).
+    """
+    added = {"tolerance": TOLERANCE}
+    return "Options(" + ", ".join(
+        f"{f.name}={getattr(opts, f.name)!r}" for f in dataclasses.fields(opts)
+        if f.name not in added or getattr(opts, f.name) != added[f.name]) + ")"
