@@ -64,6 +64,19 @@ def best(fn: Callable[[], object], repeat: int) -> float:
     return min(ts)
 
 
+def paired(fa: Callable[[], object], fb: Callable[[], object], repeat: int
+           ) -> tuple[float, float]:
+    """Best times of ``fa`` and ``fb`` run in turn (a load that comes and goes on the
+    shared machine then weighs on both sides alike)."""
+    ta, tb = [], []
+    for _ in range(repeat):
+        for f, ts in ((fa, ta), (fb, tb)):
+            t = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t)
+    return min(ta), min(tb)
+
+
 def user_copy(name: str, elements: int, where: Path) -> Path:
     """The bundled package with ``elements`` per link written in its flex.toml."""
     dest = where / f"{name}_{elements}"
@@ -174,18 +187,27 @@ def main() -> None:
             for p in ps:
                 an.modes(p)
 
-        t_pf = best(sweep, args.repeat) / len(ps)
-        t_os = best(lambda el=el, f=opensees: f(el), args.repeat)
+        t_pf, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
+        t_pf /= len(ps)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose, OpenSees "
               f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.1f}x" + target(name, "repeated",
                                                                         t_os / t_pf))
+        loose = pinflex.Analyzer(robot, n=N, options=pinflex.Options(tolerance=1e-3))
+        lres = loose.modes(ps[0])
+        full0 = pinflex.modes(robot, ps[0], n=N, reduce=False).frequencies_hz
+        t_lo = best(lambda an=loose, ps=ps: [an.modes(p) for p in ps], args.repeat) / len(ps)
+        print(f"  repeated poses, tolerance=1e-3: pinflex {t_lo * 1e3:7.2f} ms/pose on "
+              f"{lres.dofs} DOFs (bound {lres.error_estimate.max():.1e}, error vs its full "
+              f"mesh {np.max(np.abs(lres.frequencies_hz / full0 - 1)):.1e}) -> "
+              f"{t_os / t_lo:5.1f}x")
         stages(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty)
         def one_off(pkg: Path = pkg) -> None:
             pinflex.modes(pinflex.load(pkg), n=N)
 
-        t_one = best(one_off, args.repeat)
+        t_one, t_os1 = paired(one_off, lambda el=el, f=opensees: f(el), args.repeat)
+        t_os = min(t_os, t_os1)
         print(f"  one-off (load + modes): pinflex {t_one * 1e3:7.2f} ms, OpenSees "
               f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.1f}x" + target(name, "one-off",
                                                                    t_os / t_one))

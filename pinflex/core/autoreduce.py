@@ -332,7 +332,14 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
         for i in np.flatnonzero(gain >= best - 1e-6 * abs(best)):
             ks[i] = nxt[i]
         est = worst(ks)
-    return {name: k for (name, _, _), k in zip(terms, ks, strict=True)}
+    # Equal links (one family) keep equal modes: where the requested band ends inside a
+    # repeated frequency of a symmetric robot, the solver's pick of vectors in it (BLAS-
+    # and driver-dependent) would otherwise size its equal legs differently and split
+    # its pairs (seen: the 6-UPS's 204.8 Hz pair by 8.5e-6 with n=10).
+    most: dict[int, int] = {}
+    for (_, red, _), k in zip(terms, ks, strict=True):
+        most[id(red.G)] = max(k, most.get(id(red.G), 0))
+    return {name: most[id(red.G)] for name, red, _ in terms}
 
 
 def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:

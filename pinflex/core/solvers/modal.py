@@ -187,28 +187,46 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     the low frequencies accurate relative to themselves, not to the highest frequency of
     the model: with a 654-tonne part on gram-scale beam nodes, the direct form lost four
     digits on mode 1, this one keeps them. It also accepts a singular mass.
+
+    LAPACK's steps, called directly: ``K + s M = L L^T`` (potrf), the standard form
+    ``L^-1 M L^-T`` (sygst), its ``k`` largest pairs by MRRR (syevr), ``v = L^-T y``
+    (trtrs); what ``scipy.linalg.eigh(..., driver="gvx")`` does, with MRRR in place of
+    bisection and inverse iteration (measured: 1.70 against 1.93 ms on the 6-UPS's
+    144-DOF model).
     """
     N = K.shape[0]
     k = min(k, N)
+    potrf, sygst, syevr, trtrs = sla.get_lapack_funcs(("potrf", "sygst", "syevr", "trtrs"),
+                                                      (K, M))
     s = 0.0
     for _ in range(3):
-        try:
-            mu, V = sla.eigh(M, K if s == 0.0 else K + s * M,
-                             subset_by_index=[N - k, N - 1], driver="gvx")
+        L, info = potrf(K if s == 0.0 else K + s * M, lower=1, clean=1)
+        if info == 0:
             break
-        except np.linalg.LinAlgError:
-            s = _shift(K, M) if s == 0.0 else 1e3 * s
+        s = _shift(K, M) if s == 0.0 else 1e3 * s
     else:
         raise AnalysisError(
             "the stiffness and mass matrices are both singular in some direction: a part "
             "with no mass can move freely (give it mass or lock the joint)"
         )
-    mu, V = mu[::-1], V[:, ::-1]
+    C, info = sygst(M, L, itype=1, lower=1)
+    _lapack_ok(info, "sygst")
+    w, Y, m, _, info = syevr(C, compute_v=1, range="I", il=N - k + 1, iu=N, lower=1)
+    _lapack_ok(info, "syevr")
+    V, info = trtrs(L, Y[:, :m], lower=1, trans=1)
+    _lapack_ok(info, "trtrs")
+    mu, V = w[:m][::-1], V[:, ::-1]
     keep = mu > 1e-14 * max(float(mu.max()), 1e-300)
     w = 1.0 / mu[keep] - s
     V = V[:, keep]
     V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))
     return w, V
+
+
+def _lapack_ok(info: int, what: str) -> None:
+    if info != 0:
+        raise AnalysisError(f"the dense eigensolver failed in LAPACK {what} (info = {info}): "
+                            f"the matrices are not finite or not symmetric")
 
 
 def _shift(K: FloatArray | sp.spmatrix, M: FloatArray | sp.spmatrix) -> float:
