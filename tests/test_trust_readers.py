@@ -201,7 +201,9 @@ def test_deeply_nested_toml(tmp_path: Path) -> None:
 def test_deeply_nested_yaml(tmp_path: Path) -> None:
     p = tmp_path / "robot.yaml"
     p.write_text("closed_loop: " + "[" * 100000 + "]" * 100000 + "\n")
-    with pytest.raises(InputFileError, match="robot.yaml: nested too deeply"):
+    # libyaml's loader refuses it by its own depth limit, the pure-Python one by recursion
+    with pytest.raises(InputFileError, match=r"robot.yaml: (nested too deeply|not valid YAML "
+                                             r"\(.*exceeded maximum nesting depth)"):
         read_closures(p)
 
 

@@ -73,11 +73,17 @@ def parse_toml(path: Path, what: str = "flex file") -> dict[str, Any]:
         raise InputFileError(f"{path}: nested too deeply to be a {what}") from None
 
 
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""PyYAML's safe loader, in C (libyaml) where PyYAML was built with it: 2.6 ms to 0.25 ms
+on the 6-UPS's robot.yaml, the same documents; its errors name the line and column too
+(without the pure-Python loader's quoted snippet)."""
+
+
 def parse_yaml(path: Path, what: str = "closures file") -> Any:
     """Parse a YAML file (safe loader), every failure an InputFileError naming it."""
     text = read_text(path, what)
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
         raise InputFileError(f"{path}: not valid YAML ({_first_line(exc)})") from None
     except RecursionError:
