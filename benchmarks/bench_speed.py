@@ -127,30 +127,40 @@ def target(name: str, what: str, value: float) -> str:
 
 
 def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> None:
-    """Where a repeated pose's time goes, by calling the pipeline's public stages."""
+    """Where a repeated pose's time goes, by calling the pipeline's public stages.
+
+    Each pose's stages are timed one after the other (a load that comes and goes weighs
+    on all of them alike); per stage, the best of ``repeat`` sweeps. The assembly and the
+    eigensolve are timed again after ``solve_structure`` has done them (on warm caches):
+    the rest of ``solve_structure`` is an upper bound.
+    """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, N, opts)  # the Analyzer's first trial (cached)
+    names = ("loop closure", "structure at the pose", "solve_structure", "assembly",
+             "eigensolve")
+    sums = np.zeros((repeat, len(names)))
+    dofs = set()
     with one_blas_thread():  # as the analysis runs them
-        qs = [solve_pose(robot, p).q for p in ps]
-        ss = [structure_at(robot, q, opts) for q in qs]
-        sols = [solve_structure(s, N, opts, sizing, robot.cache) for s in ss]
-        kept = [np.flatnonzero(np.any(e.shapes != 0.0, axis=1)) for _, e, _ in sols]
-        subs = [(a.K[np.ix_(k, k)], a.M[np.ix_(k, k)], a.mechanisms[k])
-                for (a, _, _), k in zip(sols, kept, strict=True)]
-
-        def each(fn: Callable[[int], object]) -> float:
-            return best(lambda: [fn(i) for i in range(len(ps))], repeat) / len(ps) * 1e3
-
-        t = {"loop closure": each(lambda i: solve_pose(robot, ps[i])),
-             "structure at the pose": each(lambda i: structure_at(robot, qs[i], opts)),
-             "assembly": each(lambda i: assemble(sols[i][0].structure, plans=robot.cache)),
-             "eigensolve": each(lambda i: modal_solve(*subs[i][:2], N, subs[i][2])),
-             "solve_structure": each(lambda i: solve_structure(ss[i], N, opts, sizing,
-                                                                robot.cache))}
+        for r in range(repeat):
+            for p in ps:
+                t0 = time.perf_counter()
+                q = solve_pose(robot, p).q
+                t1 = time.perf_counter()
+                s = structure_at(robot, q, opts)
+                t2 = time.perf_counter()
+                a, _, _ = solve_structure(s, N, opts, sizing, robot.cache)
+                t3 = time.perf_counter()
+                a = assemble(a.structure, plans=robot.cache)  # the structure it solved
+                t4 = time.perf_counter()
+                modal_solve(a.K, a.M, N, a.mechanisms)
+                t5 = time.perf_counter()
+                sums[r] += np.diff([t0, t1, t2, t3, t4, t5])
+                dofs.add(a.n)
+    t = dict(zip(names, sums.min(axis=0) / len(ps) * 1e3, strict=True))
     rest = t["solve_structure"] - t["assembly"] - t["eigensolve"]
-    print(f"  stages per pose [ms], eigensolve on {sorted({k.size for k in kept})} DOFs: "
+    print(f"  stages per pose [ms], eigensolve on {sorted(dofs)} DOFs: "
           + ", ".join(f"{k} {v:.2f}" for k, v in t.items())
-          + f" (of which bounds, truncation, subsets {rest:.2f})")
+          + f" (rest of solve_structure: error bounds, truncation, checks {rest:.2f})")
 
 
 def main() -> None:
@@ -190,7 +200,7 @@ def main() -> None:
         t_pf, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
         t_pf /= len(ps)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose, OpenSees "
-              f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.1f}x" + target(name, "repeated",
+              f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.3g}x" + target(name, "repeated",
                                                                         t_os / t_pf))
         loose = pinflex.Analyzer(robot, n=N, options=pinflex.Options(tolerance=1e-3))
         lres = loose.modes(ps[0])
@@ -199,7 +209,7 @@ def main() -> None:
         print(f"  repeated poses, tolerance=1e-3: pinflex {t_lo * 1e3:7.2f} ms/pose on "
               f"{lres.dofs} DOFs (bound {lres.error_estimate.max():.1e}, error vs its full "
               f"mesh {np.max(np.abs(lres.frequencies_hz / full0 - 1)):.1e}) -> "
-              f"{t_os / t_lo:5.1f}x")
+              f"{t_os / t_lo:5.3g}x")
         stages(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty)
@@ -209,7 +219,7 @@ def main() -> None:
         t_one, t_os1 = paired(one_off, lambda el=el, f=opensees: f(el), args.repeat)
         t_os = min(t_os, t_os1)
         print(f"  one-off (load + modes): pinflex {t_one * 1e3:7.2f} ms, OpenSees "
-              f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.1f}x" + target(name, "one-off",
+              f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.3g}x" + target(name, "one-off",
                                                                    t_os / t_one))
         # map throughput, one process
         side = args.map_side
@@ -228,7 +238,7 @@ def main() -> None:
         dev = float(np.nanmax(np.abs(m.frequencies_hz[ok] / mf.frequencies_hz[ok] - 1)))
         print(f"  map ({side}x{side} poses, 6 modes, 1 process): pinflex {rate:7.1f} poses/s "
               f"(max deviation from the full mesh {dev:.1e}); OpenSees {1 / t_os:7.1f} "
-              f"poses/s -> {rate * t_os:5.1f}x" + target(name, "map", rate))
+              f"poses/s -> {rate * t_os:5.3g}x" + target(name, "map", rate))
     shutil.rmtree(tmp, ignore_errors=True)
 
 
