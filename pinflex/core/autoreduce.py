@@ -285,26 +285,39 @@ MARGIN = 0.5
 def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[str, int]:
     """Fixed-interface modes per reduced link that the bound predicts are enough.
 
-    From a solve's mode shapes (:func:`solve_auto`'s answer at a reference pose): each
-    link starts from its modes below :data:`BAND` x the highest frequency, then the link
-    whose next mode lowers the worst mode's predicted bound most gets it, until that
-    bound is within :data:`MARGIN` x ``tolerance`` (equal links grow together). The bound
-    of a truncation is the one
-    of :func:`error_estimates` with these shapes, so it is a prediction; the poses that
-    use it as their first trial (``start`` of :func:`solve_auto`) check it.
+    From a solve's mode shapes (:func:`solve_auto`'s answer at a reference pose): equal
+    links (one Craig-Bampton family) keep equal modes and are sized together. Each family
+    starts from its modes below :data:`BAND` x the highest frequency; then the family
+    whose next mode lowers the predicted bound most per DOF added gets it, until the
+    worst mode's bound is within :data:`MARGIN` x ``tolerance``. The bound of a
+    truncation is the one of :func:`error_estimates` with these shapes, so it is a
+    prediction; the poses that use it as their first trial (``start`` of
+    :func:`solve_auto`) check it.
+
+    Equal links sized together: where the requested band ends inside a repeated
+    frequency of a symmetric robot, the solver's pick of vectors in it (BLAS- and
+    driver-dependent) would otherwise size its equal legs apart and split its pairs
+    (seen: the 6-UPS's 204.8 Hz pair by 8.5e-6 with n=10).
     """
     terms = _link_terms(a, eig.shapes)
     theta = np.clip(eig.omega2, 0.0, None)
     if not terms or not theta.size:
         return {}
     top = BAND * BAND * float(theta.max())
+    fams: dict[int, list[tuple[str, LinkReduction, FloatArray]]] = {}
+    for t in terms:
+        fams.setdefault(id(t[1].G), []).append(t)
+    groups = list(fams.values())
     lins, quads, ks = [], [], []
-    for _, red, ul in terms:
-        g = np.clip(np.einsum("in,ij,jn->n", ul, red.G, ul), 0.0, None)
-        c = red.C @ ul  # (kmax, n)
-        q = np.clip(g[None, :] - np.concatenate(
-            [np.zeros((1, theta.size)), np.cumsum(c * c / red.omega2[:, None], axis=0)]),
-            0.0, None)  # (kmax + 1, n): u^T E_k u for k = 0 .. kmax
+    for members in groups:
+        red = members[0][1]
+        ul = np.stack([m[2] for m in members])  # (L, nb, n)
+        g = np.clip(np.sum(ul * (red.G @ ul), axis=1), 0.0, None)  # (L, n)
+        c = red.C @ ul  # (L, kmax, n)
+        q = np.clip(g[:, None, :] - np.concatenate(
+            [np.zeros((len(members), 1, theta.size)),
+             np.cumsum(c * c / red.omega2[:, None], axis=1)], axis=1),
+            0.0, None).sum(axis=0)  # (kmax + 1, n): u^T E_k u summed over the members
         gap = 1.0 - theta[None, :] / np.append(red.omega2, red.cut)[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
             quads.append(np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf))
@@ -318,12 +331,12 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
 
     est = worst(ks)
     while float(est.max()) > MARGIN * tolerance:
-        # The gain of a link's next mode on the sum over the requested modes: it does not
-        # depend on which basis the solver returned for repeated frequencies. Links whose
-        # gains tie (equal links of a symmetric robot, to round-off) grow together, so the
-        # choice does not hang on the last digits of the BLAS in use.
-        nxt = [whole_clusters(terms[i][1].omega2, k + 1) for i, k in enumerate(ks)]
-        gain = np.array([float(theta @ (quads[i][k] - quads[i][j])) / (j - k)
+        # The gain of a family's next mode on the sum over the requested modes: it does
+        # not depend on which basis the solver returned for repeated frequencies. Gains
+        # that tie (to round-off) grow together, so the choice does not hang on the last
+        # digits of the BLAS in use.
+        nxt = [whole_clusters(groups[i][0][1].omega2, k + 1) for i, k in enumerate(ks)]
+        gain = np.array([float(theta @ (quads[i][k] - quads[i][j])) / ((j - k) * len(groups[i]))
                          if k < lins[i].shape[0] - 1 else -np.inf
                          for i, (k, j) in enumerate(zip(ks, nxt, strict=True))])
         best = float(gain.max())
@@ -332,14 +345,7 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
         for i in np.flatnonzero(gain >= best - 1e-6 * abs(best)):
             ks[i] = nxt[i]
         est = worst(ks)
-    # Equal links (one family) keep equal modes: where the requested band ends inside a
-    # repeated frequency of a symmetric robot, the solver's pick of vectors in it (BLAS-
-    # and driver-dependent) would otherwise size its equal legs differently and split
-    # its pairs (seen: the 6-UPS's 204.8 Hz pair by 8.5e-6 with n=10).
-    most: dict[int, int] = {}
-    for (_, red, _), k in zip(terms, ks, strict=True):
-        most[id(red.G)] = max(k, most.get(id(red.G), 0))
-    return {name: most[id(red.G)] for name, red, _ in terms}
+    return {name: k for members, k in zip(groups, ks, strict=True) for name, _, _ in members}
 
 
 def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:
