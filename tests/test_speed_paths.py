@@ -159,3 +159,21 @@ def test_tolerance_on_the_command_line() -> None:
     assert bad.stderr.strip().splitlines() == [
         "pinflex: error: tolerance = 2.0 must be a relative frequency error from 1e-07 to "
         "0.1 (default 0.0001)"]
+
+
+def test_equal_links_are_sized_alike() -> None:
+    """The 6-UPS's legs are equal links: they keep equal modes, so its repeated
+    frequencies stay repeated (with n=10 the band ends inside its 6-fold 211 Hz cluster,
+    and the solver's pick of vectors there once sized the legs apart: the 204.8 Hz pair
+    split by 8.5e-6). Reference: the robot's symmetry."""
+    from pinflex.analysis import reduction_sizing
+
+    robot = pinflex.load("stewart")
+    res = pinflex.modes(robot, n=10)
+    sizing = reduction_sizing(robot, 10, pinflex.Options())
+    assert sizing
+    assert len({sizing[f"lower_{i}"] for i in range(1, 7)}) == 1
+    assert len({sizing[f"upper_{i}"] for i in range(1, 7)}) == 1
+    f = res.frequencies_hz
+    np.testing.assert_allclose(f[1], f[0], rtol=1e-9)
+    np.testing.assert_allclose(f[5], f[4], rtol=1e-9)
