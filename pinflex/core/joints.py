@@ -39,15 +39,10 @@ def offset_rows(d: FloatArray, rows: FloatArray) -> FloatArray:
         d: (3,) offset [m].
         rows: (6, n) displacements (or rows of a linear map) at the first point.
     """
-    out = rows.copy()
     d0, d1, d2 = d.tolist() if isinstance(d, np.ndarray) else (float(v) for v in d)
     if abs(d0) + abs(d1) + abs(d2) < 1e-14:  # coincident points (round-off only)
-        return out
-    r0, r1, r2 = rows[3], rows[4], rows[5]
-    out[0] += r1 * d2 - r2 * d1
-    out[1] += r2 * d0 - r0 * d2
-    out[2] += r0 * d1 - r1 * d0
-    return out
+        return rows.copy()
+    return offset_columns(rows, np.array([[d0, d1, d2]]))
 
 
 def offset_columns(rows: FloatArray, d: FloatArray) -> FloatArray:
@@ -55,7 +50,8 @@ def offset_columns(rows: FloatArray, d: FloatArray) -> FloatArray:
 
     Args:
         rows: (6, n) displacements (or columns of a linear map) at the first points.
-        d: (n, 3) offset of each column [m]; a row of zeros leaves its column as it is.
+        d: (n, 3) offset of each column [m], or (1, 3) one for all; a row of zeros leaves
+            its column as it is.
     """
     out = rows.copy()
     r0, r1, r2 = rows[3], rows[4], rows[5]
