@@ -189,10 +189,11 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     digits on mode 1, this one keeps them. It also accepts a singular mass.
 
     LAPACK's steps, called directly: ``K + s M = L L^T`` (potrf), the standard form
-    ``L^-1 M L^-T`` (sygst), its ``k`` largest pairs by MRRR (syevr), ``v = L^-T y``
-    (trtrs); what ``scipy.linalg.eigh(..., driver="gvx")`` does, with MRRR in place of
-    bisection and inverse iteration (measured: 1.70 against 1.93 ms on the 6-UPS's
-    144-DOF model).
+    ``L^-1 M L^-T`` (sygst), its ``k`` largest pairs (syevr; for a subset LAPACK bisects
+    and inverse-iterates), ``v = L^-T y`` (trtrs). What ``scipy.linalg.eigh(...,
+    driver="gvx")`` does, without its wrapper: 10.8 M against 11.3 M instructions
+    (callgrind) on the 6-UPS's 150-DOF model, where the tridiagonal reduction and sygst
+    are most of it.
     """
     N = K.shape[0]
     k = min(k, N)
