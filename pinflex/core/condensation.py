@@ -6,22 +6,17 @@ where ``f_i`` is the link's elastic force at its node ``i`` on the joint and ``H
 joint's motion seen at that node. Substituting ``theta = Y u`` (eqs. 11-12) in both the
 stiffness and the mass (eqs. 14 and 19) is the same as imposing these equations on the
 exact model: they are appended to the loop-closure equations and eliminated with them
-(:mod:`pinflex.core.elimination`).
+(:mod:`pinflex.core.elimination`). This module says which joints; their rows
+``H_i^T K_i(rows of node i) x_link`` are made by
+:class:`pinflex.core.assembly.constraints.CondensationProgram`.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
-from pinflex.core.joints import rigid_offset
 from pinflex.core.structure import Beam, Joint, Structure
-
-if TYPE_CHECKING:
-    from pinflex.core.assembly.links import BeamMatrices
-    from pinflex.core.assembly.tree import TreeBuilder
 
 FloatArray = NDArray[np.float64]
 
@@ -46,25 +41,4 @@ def condensation_targets(s: Structure) -> list[tuple[Joint, Beam, int]]:
                 b = beams[att.body]
                 out.append((j, b, b.nearest_node(att.point)))
                 break
-    return out
-
-
-def condensation_rows(
-    builder: TreeBuilder, s: Structure, mats: dict[str, BeamMatrices]
-) -> list[FloatArray]:
-    """The rows ``dV/dtheta = H_i^T K_i(row of node i) x_link = 0`` over the tree coordinates.
-
-    Args:
-        builder: the tree map of the structure (rows of each link's raw coordinates).
-        s: the structure.
-        mats: each beam's matrices in world axes.
-
-    Returns:
-        One (dof_j, n_z) block per condensed joint.
-    """
-    out = []
-    for j, b, i in condensation_targets(s):
-        f = mats[b.name].K[6 * i : 6 * i + 6] @ builder.link_rows(b.name)
-        Hi = rigid_offset(b.nodes[i] - j.child.point) @ j.axes
-        out.append(Hi.T @ f)
     return out

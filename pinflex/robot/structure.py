@@ -23,6 +23,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.core.inertia import Inertia
+from pinflex.core.joints import offset_columns
 from pinflex.core.structure import Attachment, Beam, Closure, Joint, RigidBody, Structure
 from pinflex.errors import ModelError
 from pinflex.options import Options
@@ -95,17 +96,11 @@ def _axes(J: FloatArray, P: FloatArray, p: Plan) -> FloatArray:
     """(6, c) the kept joint columns, world axes, each at its joint's child-side point.
 
     ``J`` (6, nv) is the world-frame joint Jacobian (velocities at the world origin):
-    ``[t + r x d; r]`` per column, as :func:`pinflex.core.joints.offset_rows`.
+    ``[t + r x d; r]`` per column (:func:`pinflex.core.joints.offset_columns`).
     """
-    A = J[:, p.columns]
-    D = P[p.column_rows].T
-    D = D * (np.abs(D).sum(axis=0) >= 1e-14)  # coincident points (round-off only): none
-    d0, d1, d2 = D
-    r0, r1, r2 = A[3], A[4], A[5]
-    A[0] += r1 * d2 - r2 * d1
-    A[1] += r2 * d0 - r0 * d2
-    A[2] += r0 * d1 - r1 * d0
-    return A
+    D = P[p.column_rows]
+    D = D * (np.abs(D).sum(axis=1) >= 1e-14)[:, None]  # coincident points (round-off): none
+    return offset_columns(J[:, p.columns], D)
 
 
 def _beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options) -> list[Beam]:

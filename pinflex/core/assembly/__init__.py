@@ -14,7 +14,7 @@ By concept:
 """
 
 from pinflex.core.assembly.assemble import FORMULATIONS, Assembly, assemble, closure_rows
-from pinflex.core.assembly.layout import Layout, characteristic_length
+from pinflex.core.assembly.layout import Layout
 from pinflex.core.assembly.links import (
     BeamMatrices,
     beam_axes,
@@ -30,7 +30,7 @@ from pinflex.core.storage import DENSE_MAX, dense
 
 __all__ = [
     "DENSE_MAX", "FORMULATIONS", "Assembly", "AssemblyPlan", "BeamMatrices", "Layout", "Tree",
-    "TreeBuilder", "assemble", "beam_axes", "beam_matrices", "characteristic_length",
+    "TreeBuilder", "assemble", "beam_axes", "beam_matrices",
     "closure_rows", "condensation_targets", "dense", "local_link_matrices", "plan_for",
     "rotate_block", "straight_link_matrices", "topology_key",
 ]

@@ -8,7 +8,9 @@
 Which columns each row can involve and where it goes is the topology's business
 (:class:`ClosureProgram`, :class:`CondensationProgram`); the numbers are the pose's, with
 the same arithmetic as :meth:`TreeBuilder.port <pinflex.core.assembly.tree.TreeBuilder.port>`
-and :func:`pinflex.core.condensation.condensation_rows`, entry by entry.
+(closures; :func:`pinflex.core.assembly.assemble.closure_rows` is the plain version the
+tests compare with) and, for the condensation rows, ``H_i^T K_i[6i : 6i + 6] x_link``
+with ``H_i = rigid_offset(node_i - joint point) @ axes``.
 """
 
 from __future__ import annotations

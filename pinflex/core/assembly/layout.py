@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from pinflex.core.structure import Structure
 
 
@@ -47,10 +45,3 @@ class Layout:
             jo[j.name] = off
             off += j.dof
         return Layout(bo, bn, ro, jo, off)
-
-
-def characteristic_length(s: Structure) -> float:
-    """Size of the robot [m]: the diagonal of the box around its nodes and joints."""
-    pts = [b.nodes for b in s.beams] + [j.child.point[None, :] for j in s.joints]
-    allp = np.vstack(pts) if pts else np.zeros((1, 3))
-    return max(float(np.linalg.norm(allp.max(0) - allp.min(0))), 1e-3)

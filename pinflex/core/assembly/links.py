@@ -134,35 +134,10 @@ def rotate_blocks(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
     return out
 
 
-def all_beam_matrices(beams: tuple[Beam, ...] | list[Beam]) -> dict[str, BeamMatrices]:
-    """:func:`beam_matrices` of every link, those of equal size rotated together.
-
-    Raises:
-        ModelError: zero-length element.
-    """
-    groups: dict[tuple[int, int], list[tuple[Beam, FloatArray, FloatArray, FloatArray]]] = {}
-    for b in beams:
-        Kl, Ml = local_link_matrices(b)
-        groups.setdefault((b.nodes.shape[0], Kl.shape[0]), []).append(
-            (b, beam_axes(b), Kl, Ml))
-    out: dict[str, BeamMatrices] = {}
-    for (m, _), grp in groups.items():
-        if len(grp) == 1:
-            b, R, Kl, Ml = grp[0]
-            out[b.name] = BeamMatrices(rotate_block(Kl, R, m), rotate_block(Ml, R, m))
-            continue
-        R = np.stack([g[1] for g in grp])
-        Ks = rotate_blocks(np.stack([g[2] for g in grp]), R, m)
-        Ms = rotate_blocks(np.stack([g[3] for g in grp]), R, m)
-        for i, g in enumerate(grp):
-            out[g[0].name] = BeamMatrices(Ks[i], Ms[i])
-    return {b.name: out[b.name] for b in beams}
-
-
 def grouped_beam_matrices(
     beams: tuple[Beam, ...] | list[Beam], groups: Sequence[tuple[int, ...]]
 ) -> tuple[dict[str, BeamMatrices], list[FloatArray]]:
-    """:func:`all_beam_matrices` (the same numbers), by groups of links of equal size.
+    """:func:`beam_matrices` of every link, those of a group rotated together.
 
     Args:
         beams: the links.

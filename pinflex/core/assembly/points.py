@@ -134,10 +134,7 @@ class PointTable:
         return PoseArrays(np.concatenate(pts), axes, k)
 
     def length(self, pose: PoseArrays) -> float:
-        """:func:`~pinflex.core.assembly.layout.characteristic_length` from the pose's arrays.
-
-        The same number: the diagonal of the box around the nodes and joints [m].
-        """
+        """Size of the robot [m]: the diagonal of the box around its nodes and joints."""
         P = pose.points
         if self.ref0 == 0 and self.parent0 == self.child0:
             return 1e-3

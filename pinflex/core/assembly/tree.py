@@ -106,17 +106,6 @@ class TreeBuilder:
         out[:, z0 : z0 + 6] = np.eye(6)
         return out
 
-    def link_rows(self, beam: str) -> FloatArray:
-        """(6 m + e, n_z) rows of all raw coordinates of a flexible link."""
-        b = self.beams[beam]
-        blocks = [self.node_rows(beam, i) for i in range(b.nodes.shape[0])]
-        if b.n_internal:
-            extra = np.zeros((b.n_internal, self.n_z))
-            z0 = self.internal_z[beam]
-            extra[:, z0 : z0 + b.n_internal] = np.eye(b.n_internal)
-            blocks.append(extra)
-        return np.vstack(blocks)
-
     def port(self, att: Attachment) -> FloatArray:
         """(6, n_z) rows of the 6 displacements of an attachment point."""
         if att.body == GROUND:
