@@ -32,6 +32,7 @@ from pinflex.core.assembly.mechanisms import MechanismProgram
 from pinflex.core.assembly.points import PointTable, PoseArrays
 from pinflex.core.assembly.program import TreeProgram
 from pinflex.core.assembly.raw import Projection
+from pinflex.core.condensation import condensation_targets
 from pinflex.core.structure import Structure
 from pinflex.errors import ModelError
 
@@ -145,15 +146,11 @@ class AssemblyPlan:
         closures = ClosureProgram.of(s, table, tree, closure_node)
         condensation = None
         if formulation == "condensed":
-            targets = []
-            for ji, j in enumerate(s.joints):
-                h0 = int(table.theta0[ji])
-                if j.dof == 0 or sprung[h0 : h0 + j.dof].any() or j.actuated:
-                    continue  # not a free passive joint (condensation_targets' rule)
-                if j.child.body in names:
-                    targets.append((ji, j.child.body, entry[j.child.body]))
-                elif j.parent.body in names:
-                    targets.append((ji, j.parent.body, port_node[ji]))
+            # condensation_targets' joints and beams, at the nodes this plan picked
+            beam_of = {j.name: b.name for j, b, _ in condensation_targets(s)}
+            targets = [(ji, beam_of[j.name], entry[j.child.body] if j.child.body ==
+                        beam_of[j.name] else port_node[ji])
+                       for ji, j in enumerate(s.joints) if j.name in beam_of]
             condensation = CondensationProgram.of(s, tree, targets)
         seg: list[tuple[int, int]] = []
         seg_start: list[int] = []
