@@ -23,19 +23,13 @@ from numpy.typing import NDArray
 
 from pinflex.core.assembly.links import BeamMatrices
 from pinflex.core.assembly.points import PointTable, PoseArrays
-from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.assembly.tree import TreeBuilder
 from pinflex.core.joints import offset_columns, offsets, rigid_offset
 from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-
-def _ints(x: list[int] | list[tuple[int, int]]) -> IntArray:
-    a = np.array(x, dtype=np.int64)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -114,10 +108,10 @@ class ClosureProgram:
             row0 += nr
         (ra, za, ka, aa), (rb, zb, kb, ab) = ent
         return ClosureProgram(
-            n_rows=row0, src=_ints(src), d=_ints(d).reshape(-1, 2).T.copy(), side=_ints(side),
-            rows_a=_ints(ra), z_a=_ints(za), k_a=_ints(ka), at_a=_ints(aa),
-            rows_b=_ints(rb), z_b=_ints(zb), k_b=_ints(kb), at_b=_ints(ab),
-            support=_ints(sorted(set(za) | set(zb))),
+            n_rows=row0, src=frozen(src), d=frozen(d).reshape(-1, 2).T.copy(), side=frozen(side),
+            rows_a=frozen(ra), z_a=frozen(za), k_a=frozen(ka), at_a=frozen(aa),
+            rows_b=frozen(rb), z_b=frozen(zb), k_b=frozen(kb), at_b=frozen(ab),
+            support=frozen(sorted(set(za) | set(zb))),
         )
 
     def rows(self, tree: TreeBuilder, pose: PoseArrays) -> FloatArray:
@@ -163,7 +157,7 @@ class CondensationProgram:
             cols = prog.block_cols(name)
             blk_r = np.repeat(6 * e + np.arange(6), cols.size).reshape(6, -1)
             blk_z = np.broadcast_to(prog.v_z[cols], blk_r.shape).copy()
-            link[name] = (_ints(one_r), _ints(one_z), blk_r, blk_z, cols)
+            link[name] = (frozen(one_r), frozen(one_z), blk_r, blk_z, cols)
         return CondensationProgram(tuple(targets), link)
 
     def rows(self, s: Structure, tree: TreeBuilder, mats: dict[str, BeamMatrices]

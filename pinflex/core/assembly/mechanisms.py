@@ -20,19 +20,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.points import PointTable, PoseArrays
-from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.elimination import Elimination, null_space
 from pinflex.core.joints import offset_columns, offsets
 from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-
-def _ints(x: list[int] | list[list[int]]) -> IntArray:
-    a = np.array(x, dtype=np.int64)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -128,11 +122,11 @@ class MechanismProgram:
                             joint_pt.append(table.child0 + ji)
                             ts.append(t_of[h0 + c])
                             hs.append(h0 + c)
-            return RigidRows(_ints(zs), _ints([u[0] for u in unit]), _ints([u[1] for u in unit]),
-                             _ints(node_at).reshape(-1, 6).T.copy(), _ints(node_pt),
-                             _ints(joint_pt), _ints(ts), _ints(hs))
+            return RigidRows(frozen(zs), frozen([u[0] for u in unit]), frozen([u[1] for u in unit]),
+                             frozen(node_at).reshape(-1, 6).T.copy(), frozen(node_pt),
+                             frozen(joint_pt), frozen(ts), frozen(hs))
 
-        return MechanismProgram(_ints(free_z), tuple(free_coords),
+        return MechanismProgram(frozen(free_z), tuple(free_coords),
                                 rows_over([int(z) for z in support]),
                                 rows_over(list(range(prog.n_z))))
 

@@ -30,7 +30,7 @@ from pinflex.core.assembly.constraints import ClosureProgram, CondensationProgra
 from pinflex.core.assembly.layout import Layout
 from pinflex.core.assembly.mechanisms import MechanismProgram
 from pinflex.core.assembly.points import PointTable, PoseArrays
-from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.assembly.raw import Projection
 from pinflex.core.condensation import condensation_targets
 from pinflex.core.structure import Structure
@@ -73,12 +73,6 @@ def check_formulation(formulation: str) -> None:
         raise ModelError(
             f"formulation {formulation!r} is unknown; valid: {', '.join(FORMULATIONS)}"
         )
-
-
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.array(a)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -163,12 +157,12 @@ class AssemblyPlan:
                 seg_of += [len(seg_start) - 1] * (b.nodes.shape[0] - 1)
         return AssemblyPlan(
             key=topology_key(s), formulation=formulation, layout=layout, table=table,
-            picks=_frozen(picks), sprung=_frozen(sprung), tree=tree, closures=closures,
+            picks=frozen(picks), sprung=frozen(sprung, None), tree=tree, closures=closures,
             condensation=condensation, projection=Projection.of(s, tree, sprung),
             mechanisms=MechanismProgram.of(s, table, tree, sprung, closures.support),
-            seg=_frozen(np.array(seg, dtype=np.int64).reshape(-1, 2).T),
-            seg_start=_frozen(np.array(seg_start, dtype=np.int64)),
-            seg_of=_frozen(np.array(seg_of, dtype=np.int64)),
+            seg=frozen(np.array(seg, dtype=np.int64).reshape(-1, 2).T),
+            seg_start=frozen(np.array(seg_start, dtype=np.int64)),
+            seg_of=frozen(np.array(seg_of, dtype=np.int64)),
         )
 
     def check(self, s: Structure) -> PoseArrays:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,8 +45,9 @@ class Level:
     d: IntArray
 
 
-def _ints(x: list[int] | range) -> IntArray:
-    a = np.array(list(x), dtype=np.int64)
+def frozen(x: Any, dtype: Any = np.int64) -> NDArray[Any]:
+    """A read-only copy of ``x`` as an array of ``dtype`` (None: its own)."""
+    a = np.array(x, dtype=dtype)
     a.flags.writeable = False
     return a
 
@@ -101,7 +103,7 @@ class TreeProgram:
     def block_cols(self, body: str) -> IntArray:
         """Columns of ``V`` of a body's block (empty for the ground)."""
         if body == GROUND:
-            return _ints([])
+            return frozen([])
         v0, k = self.block[body]
         return np.arange(v0, v0 + k)
 
@@ -213,8 +215,8 @@ class TreeProgram:
                 d1s.append(d1)
                 d2s.append((table.child0 + ji, table.parent0 + ji))
                 d3s.append((ref_row(j.child.body), table.child0 + ji))
-            levels.append(Level(_ints(src_l), _ints(port_at), _ints(port_j), _ints(th_at),
-                                _ints(th_h), _ints(seg_j), _ints(dst), _ints2(d1s + d2s + d3s)))
+            levels.append(Level(frozen(src_l), frozen(port_at), frozen(port_j), frozen(th_at),
+                                frozen(th_h), frozen(seg_j), frozen(dst), _ints2(d1s + d2s + d3s)))
         zero = len(v_z)  # a column of zeros (z: the pad index n_z), to pad blocks with
         v_z.append(len(z_raw))
         v_init = np.zeros((6, len(v_z)))
@@ -228,16 +230,16 @@ class TreeProgram:
                  else layout.rigid_offset[body])
             blk_rows += [list(range(o, o + 6))] * k
             blk_v += range(v0, v0 + k)
-        vz = _ints(v_z)
+        vz = frozen(v_z)
         b_rows = np.array(blk_rows, dtype=np.int64).reshape(-1, 6).T.copy()
-        b_z = np.broadcast_to(vz[_ints(blk_v)], b_rows.shape).copy()
+        b_z = np.broadcast_to(vz[frozen(blk_v)], b_rows.shape).copy()
         b_rows.flags.writeable = b_z.flags.writeable = False
         return TreeProgram(
-            n_z=len(z_raw), z_raw=_ints(z_raw), z_joint=_ints(z_joint),
-            node_rot=_ints(node_rot), theta_z=_ints(theta_z), node_z=node_z,
+            n_z=len(z_raw), z_raw=frozen(z_raw), z_joint=frozen(z_joint),
+            node_rot=frozen(node_rot), theta_z=frozen(theta_z), node_z=node_z,
             internal_z=internal_z, theta_of=theta_of, entry_node=dict(entry), v_z=vz,
             v_init=v_init, zero=zero, levels=tuple(levels), block=block, ident=ident,
-            blk_rows=b_rows, blk_z=b_z, blk_v=_ints(blk_v),
+            blk_rows=b_rows, blk_z=b_z, blk_v=frozen(blk_v),
         )
 
 

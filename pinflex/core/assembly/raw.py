@@ -22,19 +22,13 @@ from numpy.typing import NDArray
 
 from pinflex.core.assembly.layout import Layout
 from pinflex.core.assembly.links import BeamMatrices
-from pinflex.core.assembly.program import TreeProgram
+from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.assembly.tree import TreeBuilder
 from pinflex.core.elimination import Elimination
 from pinflex.core.structure import Beam, Structure
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-
-def _frozen(a: NDArray[np.int64]) -> IntArray:
-    a = np.ascontiguousarray(a, dtype=np.int64)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -109,7 +103,7 @@ class Projection:
         for (m, size, e), idx in groups.items():
             ri = list(rot).index((m, size))
             stack = (ri, None if idx == rotations[ri] else
-                     _frozen(np.array([rotations[ri].index(i) for i in idx])))
+                     frozen(np.array([rotations[ri].index(i) for i in idx])))
             entry = np.arange(6 * e, 6 * e + 6)
             other = np.setdiff1d(np.arange(size), entry)
             blocks = [prog.block_cols(s.beams[i].name) for i in idx]
@@ -117,18 +111,18 @@ class Projection:
             cols = np.stack([np.concatenate([c, np.full(ke - c.size, prog.zero)]) for c in blocks])
             z_other = np.stack([_other_z(prog, s.beams[i], e) for i in idx])
             z = np.concatenate([prog.v_z[cols], z_other], axis=1)
-            beams.append(BeamGroup(tuple(idx), stack, _frozen(entry), _frozen(other),
-                                   _frozen(cols), _frozen(z)))
+            beams.append(BeamGroup(tuple(idx), stack, frozen(entry), frozen(other),
+                                   frozen(cols), frozen(z)))
         massive = [ri for ri, r in enumerate(s.rigid) if r.parts]
         rigid = []
         if massive:
             blocks = [prog.block_cols(s.rigid[i].name) for i in massive]
             k = max(c.size for c in blocks)
             cols = np.stack([np.concatenate([c, np.full(k - c.size, prog.zero)]) for c in blocks])
-            rigid.append(RigidGroup(tuple(massive), _frozen(cols), _frozen(prog.v_z[cols])))
+            rigid.append(RigidGroup(tuple(massive), frozen(cols), frozen(prog.v_z[cols])))
         at = np.flatnonzero(sprung)
         return Projection(n_z, tuple(tuple(g) for g in rotations), tuple(beams), tuple(rigid),
-                          _frozen(prog.theta_z[at]), _frozen(at))
+                          frozen(prog.theta_z[at]), frozen(at))
 
     def generalised(self, s: Structure, tree: TreeBuilder, stacks: list[FloatArray],
                     stiffness: FloatArray, elim: Elimination) -> tuple[FloatArray, FloatArray]:
