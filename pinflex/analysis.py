@@ -115,7 +115,8 @@ def solve_structure(s: Structure, n: int, opts: Options,
         return solve(Ks, Ms, n, a.mechanisms[keep])
 
     continuous = any(b.kind == "continuous" for b in s.beams)
-    if opts.reduce == AUTO and not continuous and any(b.reduction is not None for b in s.beams):
+    if opts.reduction == AUTO and not continuous and any(b.reduction is not None
+                                                         for b in s.beams):
         return solve_auto(s, asm, eigen, opts.tolerance, start=sizing)
     a = asm(s)
     eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms)
@@ -198,7 +199,8 @@ def _modes(
         check_finite(s)
         check_memory(s, robot.name)  # before anything of the model's size is allocated
         at_ref = s if pose is None and q is None and q0 is None else None
-        sizing = reduction_sizing(robot, n_modes, opts, at_ref) if opts.reduce == AUTO else None
+        sizing = reduction_sizing(robot, n_modes, opts, at_ref) \
+            if opts.reduction == AUTO else None
         a, eig, est = solve_structure(s, n_modes, opts, sizing, robot.cache)
     res = ModalResult(
         robot=robot.name,
@@ -372,7 +374,9 @@ def stiffness(
         # unless the frame sits inside a flexible link (then the full mesh).
         on_link = robot.frame_link[name] in {k for k, v in robot.flex.links.items()
                                              if not v.rigid}
-        opts = replace(opts, reduce=False if on_link else 0)
+        # (condensed: the full mesh, as Options refuses a reduction for it)
+        opts = replace(opts, reduce=0 if not on_link and opts.formulation == "exact"
+                       else False)
     with one_blas_thread():
         p = _pose(robot, pose, q)
         a = _assemble(robot, p.q, opts)

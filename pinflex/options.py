@@ -116,7 +116,8 @@ class Options:
             band needs, and an error bound per mode (:mod:`pinflex.core.autoreduce`);
             ``False``: the full mesh as given; a whole number K >= 0: Craig-Bampton with
             K fixed-interface modes per link (0: Guyan; ``False`` is not 0). None (not
-            given) is the default.
+            given) is the default. With the ``condensed`` formulation ``"auto"`` analyses
+            the full mesh and a K is refused (:attr:`reduction`).
         tolerance: with ``reduce="auto"``, the bound on every requested mode's relative
             frequency error against the full mesh that the reduction keeps to (default
             1e-4; a larger one keeps fewer link modes: faster). Ignored otherwise.
@@ -140,6 +141,12 @@ class Options:
             object.__setattr__(self, "elements", check_count(self.elements, "elements", 1))
         object.__setattr__(self, "reduce", check_reduce(self.reduce))
         object.__setattr__(self, "tolerance", check_tolerance(self.tolerance))
+        if self.formulation == "condensed" and self.reduce != AUTO and self.reduce is not False:
+            raise ConfigError(
+                f"reduce = {self.reduce!r} with formulation 'condensed': a reduced link "
+                f"changes the condensation equations (its fixed-interface modes change its "
+                f"boundary forces) and its error bound does not hold for them; valid: "
+                f"false or \"auto\" (both the full mesh), or formulation 'exact'")
         if not isinstance(self.lumped, bool):
             raise ConfigError(f"lumped = {self.lumped!r} must be true or false")
         st = self.stiffness
@@ -163,13 +170,29 @@ class Options:
         return hash(self._key())
 
     @property
+    def reduction(self) -> int | bool | str:
+        """The reduction made: ``reduce``, but the full mesh for ``"auto"`` when condensed.
+
+        The condensation equations ``H_i^T f_i = 0`` take each link's elastic force at a
+        joint node; a Craig-Bampton link's reduced stiffness leaves out what its
+        fixed-interface modes add to that force: the 2-PRRR's 6th condensed mode came
+        out 186.8 Hz (stated bound 2e-6) where its mesh gives 165.8 Hz. With Guyan (K = 0)
+        the equations are exact, but the reduction's error bound does not hold for them
+        (the same mode: 28 % off, bound 24 %).
+        """
+        if self.formulation == "condensed" and self.reduce == AUTO:
+            return False
+        return self.reduce  # type: ignore[return-value]
+
+    @property
     def reduce_key(self) -> tuple[str, int]:
-        """``reduce`` as a cache key that tells ``False`` (the full mesh) from ``0`` (Guyan)."""
-        if self.reduce is False:
+        """:attr:`reduction` as a cache key that tells ``False`` (full mesh) from ``0``."""
+        r = self.reduction
+        if r is False:
             return ("full", 0)
-        if self.reduce == AUTO:
+        if r == AUTO:
             return ("auto", 0)
-        return ("modes", int(self.reduce))  # type: ignore[arg-type]
+        return ("modes", int(r))
 
     @property
     def joint_stiffness(self) -> dict[str, JointStiffness]:

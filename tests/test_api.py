@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import pinflex
+from pinflex.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -77,6 +78,30 @@ def test_condensed_bounds_exact_on_2prrr() -> None:
     assert co.dofs < ex.dofs
     assert np.all(co.frequencies_hz >= ex.frequencies_hz * (1 - 1e-9))
     assert np.all(co.frequencies_hz[:6] <= ex.frequencies_hz[:6] * (1 + 1e-4))
+
+
+def test_condensed_default_is_the_condensed_full_mesh() -> None:
+    """The condensation equations take each link's elastic force at its joint node, which
+    a Craig-Bampton link's fixed-interface modes change: with them the 2-PRRR's 6th
+    condensed mode came out 186.8 Hz (stated bound 2e-6) where its mesh gives 165.8 Hz.
+    With Guyan (reduce=0) the equations are exact but the reduction's bound does not hold
+    for them (mode 6: 28 % off, bound 24 %). So condensed analyses the full mesh by
+    default and refuses reduce=K. Reference: pinflex's condensed full mesh."""
+    robot = pinflex.load("2prrr")
+    auto = pinflex.modes(robot, n=10, formulation="condensed")
+    full = pinflex.modes(robot, n=10, formulation="condensed", reduce=False)
+    np.testing.assert_array_equal(auto.frequencies_hz, full.frequencies_hz)
+    assert auto.dofs == full.dofs and np.all(auto.error_estimate == 0.0)
+    for k in (0, 4):
+        with pytest.raises(ConfigError, match=rf"reduce = {k} with formulation 'condensed'"):
+            pinflex.modes(robot, formulation="condensed", reduce=k)
+    st = pinflex.stiffness(robot, "platform", formulation="condensed")  # statics: the mesh
+    st_full = pinflex.stiffness(robot, "platform", formulation="condensed", reduce=False)
+    np.testing.assert_allclose(st.stiffness, st_full.stiffness, rtol=1e-12, atol=1e-6)
+    proc = cli("modes", "2prrr", "--formulation", "condensed", "--reduce", "4")
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith("pinflex: error: reduce = 4 with formulation "
+                                          "'condensed'")
 
 
 def test_assemble_at_user_configuration() -> None:

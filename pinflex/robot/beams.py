@@ -218,12 +218,13 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
         mat = Material(mat.E, mat.G, m / volume, mat.name)
     beam = Beam(ln, nodes, section, mat, theory, z_ref, x_ref,
                 "lumped" if opts.lumped else "consistent", kind=kind, sections=sections)
-    if opts.reduce is not False and kind == "elements":
+    reduction = opts.reduction
+    if reduction is not False and kind == "elements":
         bn = [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk]
-        if opts.reduce == AUTO:
+        if reduction == AUTO:
             beam = reduce_beam_auto(beam, bn, robot.cache)
         else:
-            beam = reduce_beam(beam, bn, int(opts.reduce))  # type: ignore[arg-type]
+            beam = reduce_beam(beam, bn, int(reduction))
     return beam
 
 

@@ -16,6 +16,7 @@ joints and closure frames, the placements of the links and the joint axes:
 
 from __future__ import annotations
 
+import logging
 from typing import cast
 
 import numpy as np
@@ -34,6 +35,7 @@ from pinflex.robot.robot import Robot
 from pinflex.robot.topology import joint_points
 
 FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
 
 __all__ = ["Options", "structure_at"]
 
@@ -109,6 +111,9 @@ def _beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options) 
     key = ("local beams", opts.beam, opts.elements, opts.lumped, opts.reduce_key)
     local = cast("LocalBeams | None", robot.cache.get(key))
     if local is None:
+        if opts.reduction is False and opts.reduce is not False:
+            log.info("formulation 'condensed': the meshed links are analysed on the full "
+                     "mesh (automatic reduction is for the exact formulation)")
         local = robot.cache[key] = stacked(_local_beams(robot, data, p, P, opts))
     if not local.beams:
         return []
