@@ -93,20 +93,8 @@ def craig_bampton_family(
                             "attachment nodes do not restrain its rigid motions)") from None
     psi = -sla.cho_solve(fac, Kib)
     w2, phi = sla.eigh(Kii, Mii)
-    T = np.zeros((n, b.size + i.size))
-    T[b, np.arange(b.size)] = 1.0
-    T[np.ix_(i, np.arange(b.size))] = psi
-    T[np.ix_(i, b.size + np.arange(i.size))] = phi
-    Kr = T.T @ K @ T
-    Mr = T.T @ M @ T
-    Kr = 0.5 * (Kr + Kr.T)
-    Mr = 0.5 * (Mr + Mr.T)
-    Kr[: b.size, b.size :] = 0.0
-    Kr[b.size :, : b.size] = 0.0
     B = Mii @ psi + Mib
-    G = B.T @ sla.cho_solve(fac, B)
-    red = LinkReduction(omega2=w2, cut=float("inf"), G=0.5 * (G + G.T), C=phi.T @ B)
-    return Kr, Mr, T, red
+    return _reduced(K, M, b, i, psi, phi, B, sla.cho_solve(fac, B), w2, float("inf"))
 
 
 def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
@@ -135,19 +123,33 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     w2, phi = w2[order], phi[:, order]
     phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
     cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
-    n = K.shape[0]
-    T = np.zeros((n, b.size + k))
-    T[b, np.arange(b.size)] = 1.0
-    T[np.ix_(i, np.arange(b.size))] = psi
-    T[np.ix_(i, b.size + np.arange(k))] = phi
-    Kr = T.T @ (Ks @ T)
-    Mr = T.T @ (Ms @ T)
+    B = Mii @ psi + Mib
+    return _reduced(Ks, Ms, b, i, psi, phi, B, lu.solve(B), w2, cut)
+
+
+def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: FloatArray,
+             phi: FloatArray, B: FloatArray, KiiB: FloatArray, w2: FloatArray, cut: float
+             ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
+    """The family's matrices from its static modes ``psi`` and fixed-interface modes ``phi``.
+
+    ``B = M_ii psi + M_ib`` and ``KiiB = K_ii^-1 B`` give the error-estimate data. The
+    boundary-modal coupling of ``Kr`` and the off-diagonal of its modal block vanish in
+    theory: their rounding is removed, so that the solver sees a modal block that is
+    exactly diagonal (:func:`pinflex.core.solvers.modal._dense` uses it).
+    """
+    n, nb, k = K.shape[0], b.size, phi.shape[1]
+    T = np.zeros((n, nb + k))
+    T[b, np.arange(nb)] = 1.0
+    T[np.ix_(i, np.arange(nb))] = psi
+    T[np.ix_(i, nb + np.arange(k))] = phi
+    Kr = T.T @ (K @ T)
+    Mr = T.T @ (M @ T)
     Kr = 0.5 * (Kr + Kr.T)
     Mr = 0.5 * (Mr + Mr.T)
-    Kr[: b.size, b.size :] = 0.0
-    Kr[b.size :, : b.size] = 0.0
-    B = Mii @ psi + Mib
-    G = B.T @ lu.solve(B)
+    Kr[:nb, nb:] = 0.0
+    Kr[nb:, :nb] = 0.0
+    Kr[nb:, nb:] = np.diag(np.diag(Kr[nb:, nb:]))
+    G = B.T @ KiiB
     red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
     return Kr, Mr, T, red
 

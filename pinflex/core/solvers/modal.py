@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -80,8 +80,8 @@ def solve(
         Kd = cast(sp.spmatrix, K).toarray() if sp.issparse(K) else np.asarray(K)
         Md = cast(sp.spmatrix, M).toarray() if sp.issparse(M) else np.asarray(M)
         sc = _scaling(Kd, Md)
-        Kd = Kd * sc[:, None] * sc[None, :]
-        Md = Md * sc[:, None] * sc[None, :]
+        S = np.multiply.outer(sc, sc)  # exactly symmetric: K and M stay as symmetric
+        Kd, Md = _symmetric(Kd * S), _symmetric(Md * S)
         mech = mech / sc[:, None]
         basis = None
         if r:
@@ -94,7 +94,7 @@ def solve(
             Kd = basis.T @ Kd @ basis
             Md = basis.T @ Md @ basis
         n = min(n, Kd.shape[0])
-        w, V = _dense(0.5 * (Kd + Kd.T), 0.5 * (Md + Md.T), n)
+        w, V = _dense(Kd, Md, n)
         _check_definite(w)
         if basis is not None:
             V = basis @ V
@@ -180,6 +180,11 @@ def _scaling(K: FloatArray, M: FloatArray) -> FloatArray:
     return 1.0 / np.sqrt(d)
 
 
+def _symmetric(A: FloatArray) -> FloatArray:
+    """``A`` if it is exactly symmetric (an assembled model is), else ``(A + A^T) / 2``."""
+    return A if np.array_equal(A, A.T) else 0.5 * (A + A.T)
+
+
 def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
     """Lowest ``k`` eigenpairs, computed as the largest of ``M v = mu (K + s M) v``.
 
@@ -199,6 +204,9 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     k = min(k, N)
     potrf, sygst, syevr, trtrs = sla.get_lapack_funcs(("potrf", "sygst", "syevr", "trtrs"),
                                                       (K, M))
+    split = _modal_block(K, M, k, (potrf, sygst, syevr, trtrs))
+    if split is not None:
+        return split
     s = 0.0
     for _ in range(3):
         L, info = potrf(K if s == 0.0 else K + s * M, lower=1, clean=1)
@@ -216,12 +224,68 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     _lapack_ok(info, "syevr")
     V, info = trtrs(L, Y[:, :m], lower=1, trans=1)
     _lapack_ok(info, "trtrs")
-    mu, V = w[:m][::-1], V[:, ::-1]
+    return _pairs(w[:m], V, M, s)
+
+
+def _pairs(mu: FloatArray, V: FloatArray, M: FloatArray, s: float
+           ) -> tuple[FloatArray, FloatArray]:
+    """``omega^2`` ascending and mass-normalised shapes from the largest ``mu`` (ascending)."""
+    mu, V = mu[::-1], V[:, ::-1]
     keep = mu > 1e-14 * max(float(mu.max()), 1e-300)
     w = 1.0 / mu[keep] - s
     V = V[:, keep]
     V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))
     return w, V
+
+
+MODAL_BLOCK_MIN = 8
+"""Fewest rows of ``K`` with a diagonal only (modal coordinates) for :func:`_modal_block`."""
+
+
+def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: tuple[Any, ...]
+                 ) -> tuple[FloatArray, FloatArray] | None:
+    """:func:`_dense` for a stiffness with a diagonal block: the reduced links' modes.
+
+    A Craig-Bampton link's fixed-interface coordinates ``i`` have ``K_ii = diag(omega^2)``
+    and no stiffness coupling (exactly: :mod:`pinflex.core.families` removes the
+    rounding), so ``K = diag(K_bb, D)`` up to a permutation and its Cholesky factor is
+    ``diag(L_b, D^1/2)``. The standard form is then made from the boundary block
+    alone: ``L_b^-1 M_bb L_b^-T`` (sygst on ``n_b`` rows), ``D^-1/2 M_ib L_b^-T`` and
+    ``D^-1/2 M_ii D^-1/2``; ``potrf`` and ``sygst`` of the whole model, most of the work
+    besides the tridiagonal reduction, are not done. The same problem, the same pairs to
+    rounding. None where ``K`` has no such block (or is all of it) or ``K_bb`` is
+    singular (then :func:`_dense` shifts).
+    """
+    potrf, sygst, syevr, trtrs = lapack
+    N = K.shape[0]
+    d = K.diagonal()
+    modal = (np.count_nonzero(K, axis=1) == 1) & (d > 0.0)
+    if not MODAL_BLOCK_MIN <= np.count_nonzero(modal) < N:
+        return None
+    i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
+    nb = b.size
+    # blocks by take (rows, then columns): a third of the cost of np.ix_ indexing here
+    Lb, info = potrf(K.take(b, 0).take(b, 1), lower=1, clean=1)
+    if info != 0:
+        return None
+    Mb = M.take(b, 0)
+    Cbb, info = sygst(Mb.take(b, 1), Lb, itype=1, lower=1)
+    _lapack_ok(info, "sygst")
+    W, info = trtrs(Lb, Mb.take(i, 1), lower=1)  # L_b^-1 M_bi
+    _lapack_ok(info, "trtrs")
+    r = 1.0 / np.sqrt(d[i])
+    C = np.zeros((N, N))  # syevr reads the lower triangle
+    C[:nb, :nb] = Cbb
+    C[nb:, :nb] = (W * r).T
+    C[nb:, nb:] = M.take(i, 0).take(i, 1) * np.multiply.outer(r, r)
+    w, Y, m, _, info = syevr(C, compute_v=1, range="I", il=N - k + 1, iu=N, lower=1)
+    _lapack_ok(info, "syevr")
+    Xb, info = trtrs(Lb, Y[:nb, :m], lower=1, trans=1)
+    _lapack_ok(info, "trtrs")
+    V = np.empty((N, m))
+    V[b] = Xb
+    V[i] = Y[nb:, :m] * r[:, None]
+    return _pairs(w[:m], V, M, 0.0)
 
 
 def _lapack_ok(info: int, what: str) -> None:
