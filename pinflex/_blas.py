@@ -30,5 +30,15 @@ def one_blas_thread(enabled: bool = True) -> Iterator[None]:
         return
     if _controller is None:
         _controller = ThreadpoolController()
-    with _controller.limit(limits=1, user_api="blas"):
+    # threadpoolctl's own ``limit`` re-reads every library's state: 24 us a call against
+    # 10 us for asking and setting the BLAS libraries directly (measured on 2 OpenBLAS)
+    libs = [(c, c.get_num_threads()) for c in _controller.select(user_api="blas").lib_controllers]
+    for c, threads in libs:
+        if threads != 1:
+            c.set_num_threads(1)
+    try:
         yield
+    finally:
+        for c, threads in libs:
+            if threads != 1:
+                c.set_num_threads(threads)
