@@ -55,3 +55,31 @@ def test_massless_mechanism_same_on_both_paths(caplog: pytest.LogCaptureFixture)
     np.testing.assert_allclose(dense.omega2, [1.0, 2.0, 3.0, 4.0], rtol=1e-10)
     np.testing.assert_allclose(sparse.omega2, dense.omega2, rtol=1e-10)
     assert "mass-less" in caplog.text
+
+
+def test_modal_block_path_is_the_general_one() -> None:
+    """A stiffness with a diagonal block (a Craig-Bampton link's modal coordinates, here
+    interleaved with the boundary rows) is solved from its boundary block alone: the same
+    pairs as the general path (scipy.linalg.eigh) to rounding."""
+    import scipy.linalg as sla
+
+    from pinflex.core.solvers import modal
+
+    rng = np.random.default_rng(3)
+    nb, ni = 30, 20
+    A = rng.standard_normal((nb, nb))
+    Kbb = A @ A.T + nb * np.eye(nb)
+    B = rng.standard_normal((nb + ni, nb + ni))
+    M = B @ B.T + (nb + ni) * np.eye(nb + ni)
+    K = np.zeros((nb + ni, nb + ni))
+    K[:nb, :nb] = Kbb
+    K[nb:, nb:] = np.diag(rng.uniform(50.0, 500.0, ni))
+    p = rng.permutation(nb + ni)
+    K, M = K[np.ix_(p, p)], M[np.ix_(p, p)]
+    assert modal._modal_block(K, M, 6, sla.get_lapack_funcs(
+        ("potrf", "sygst", "syevr", "trtrs"), (K, M))) is not None  # the path is taken
+    eig = solve(K, M, 6)
+    w = sla.eigh(K, M, subset_by_index=[0, 5], eigvals_only=True)
+    np.testing.assert_allclose(eig.omega2, w, rtol=1e-12)
+    np.testing.assert_allclose(K @ eig.shapes, M @ eig.shapes * eig.omega2, atol=1e-9)
+    np.testing.assert_allclose(eig.shapes.T @ M @ eig.shapes, np.eye(6), atol=1e-12)
