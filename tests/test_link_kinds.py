@@ -125,3 +125,23 @@ def test_bad_superelement_file(tmp_path: Path) -> None:
     proc = subprocess.run([sys.executable, "-m", "pinflex", "modes", str(pkg)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "swapped.npz" in proc.stderr, proc.stderr
+
+
+def test_condensed_on_a_craig_bampton_superelement_is_said(tmp_path: Path, caplog) -> None:
+    """The condensation rows of a super-element with modal coordinates miss what its
+    fixed-interface modes add to the joint force (measured: the five-bar's 6th condensed
+    mode 6.9 % off the condensed 20-element mesh with 8 modes per link, exact within
+    1.2e-5): not silent, a warning names the links; the exact formulation has none."""
+    pkg = _package(tmp_path, "fivebar")
+    robot = pinflex.load(pkg)
+    d = _package(tmp_path / "cb", "fivebar")
+    for link in ("distal_1", "distal_2"):
+        spec = write_link_superelement(robot, link, d / f"{link}.npz", "craig-bampton", 8, 20)
+        _as_superelement(d, link, Path(str(spec)).name)
+    se = pinflex.load(d)
+    with caplog.at_level("WARNING", logger="pinflex"):
+        pinflex.modes(se, n=6, formulation="exact")
+    assert "condensed formulation" not in caplog.text
+    with caplog.at_level("WARNING", logger="pinflex"):
+        pinflex.modes(se, n=6, formulation="condensed")
+    assert "condensed formulation on link(s) distal_1, distal_2 with modal" in caplog.text

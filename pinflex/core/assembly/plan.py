@@ -18,6 +18,7 @@ per pose only the numbers that can change with the pose are validated.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import MutableMapping
 from dataclasses import dataclass
 from operator import attrgetter
@@ -37,6 +38,7 @@ from pinflex.core.structure import Structure
 from pinflex.errors import ModelError
 
 IntArray = NDArray[np.int64]
+log = logging.getLogger(__name__)
 
 FORMULATIONS = ("exact", "condensed")
 
@@ -146,6 +148,7 @@ class AssemblyPlan:
                         beam_of[j.name] else port_node[ji])
                        for ji, j in enumerate(s.joints) if j.name in beam_of]
             condensation = CondensationProgram.of(s, tree, targets)
+            _warn_modal_condensed(s, {name for _, name, _ in targets})
         seg: list[tuple[int, int]] = []
         seg_start: list[int] = []
         seg_of: list[int] = []
@@ -225,6 +228,25 @@ class AssemblyPlan:
         seg = np.linalg.norm(P[self.seg[1]] - P[self.seg[0]], axis=1)
         top = np.maximum(np.maximum.reduceat(seg, self.seg_start), 1.0)
         return bool(np.any(seg <= 1e-9 * top[self.seg_of]))
+
+
+def _warn_modal_condensed(s: Structure, condensed_on: set[str]) -> None:
+    """Say so when a link with modal coordinates carries condensation equations.
+
+    They take the link's elastic force at its joint node from its own stiffness; a
+    Craig-Bampton super-element's stiffness leaves out what its fixed-interface modes add
+    to that force (its file does not give it). Measured on the five-bar with 8 modes per
+    link: the 6th condensed mode 6.9 % off the condensed 20-element mesh, where the exact
+    formulation is within 1.2e-5.
+    """
+    modal = sorted(b.name for b in s.beams if b.name in condensed_on and b.n_internal)
+    if modal:
+        log.warning(
+            "robot %r: condensed formulation on link(s) %s with modal (fixed-interface) "
+            "coordinates: their joint coordinates are condensed on the boundary forces of "
+            "the reduced stiffness, which leave out what those modes add at the joint; the "
+            "answer can differ from the meshed link by percents on the higher modes (use "
+            "formulation=\"exact\", or the meshed link)", s.name, ", ".join(modal))
 
 
 def _difference(key: tuple[Any, ...], plan: tuple[Any, ...]) -> str:
