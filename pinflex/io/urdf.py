@@ -1,4 +1,4 @@
-"""The URDF facts pinflex reads itself, through yourdfpy, checked before anyone uses them.
+"""The URDF reader: the facts pinflex reads itself, through yourdfpy, checked before use.
 
 Pinocchio builds the kinematic tree (:mod:`pinflex.robot.robot`); it merges links joined
 by fixed joints and keeps no per-link geometry, so pinflex reads each link's inertial,
@@ -8,7 +8,9 @@ checks every value it will use (finite numbers, positive inertias obeying the tr
 inequality, non-zero axes, known joint types, unique names, a tree with one root) so
 that a bad file is one line naming the file, the link or joint and the value, before
 Pinocchio's C++ parser sees it. Mesh names are resolved by :mod:`pinflex.io.meshes`,
-inside the robot's package and the package paths the user names only.
+inside the robot's package and the package paths the user names only. The facts
+(:class:`UrdfInfo` and its parts) are defined in :mod:`pinflex.io.urdf_info` and
+re-exported here.
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,116 +26,15 @@ from numpy.typing import NDArray
 
 from pinflex.errors import InputFileError, ModelError
 from pinflex.io.meshes import package_roots, resolve_mesh
+from pinflex.io.urdf_info import JOINT_TYPES, GeometryInfo, JointInfo, LinkInfo, UrdfInfo
+from pinflex.io.urdf_info import rpy_matrix as rpy_matrix  # re-exported for users
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
 ZERO_INERTIA = 1e-15  # [kg m^2] all principal moments below this: a point mass
-JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 # yourdfpy's element parsers raise these on a malformed value or a missing attribute
 _PARSE_ERRORS = (ValueError, TypeError, KeyError, IndexError, AttributeError)
-
-
-@dataclass(frozen=True)
-class GeometryInfo:
-    """One ``<visual>`` or ``<collision>`` of a link.
-
-    Attributes:
-        kind: "box", "cylinder", "sphere" or "mesh".
-        size: box (x, y, z); cylinder (radius, length); sphere (radius,); mesh scale
-            (sx, sy, sz) [m or -].
-        origin: (4, 4) placement in the link frame.
-        filename: the mesh name as written in the URDF ("" for primitives).
-        mesh: the resolved mesh file (inside the allowed roots), or None.
-        missing: why ``mesh`` is None for a mesh ("" otherwise).
-        rgba: colour of a visual (its material, or the named material), or None.
-    """
-
-    kind: str
-    size: tuple[float, ...]
-    origin: FloatArray
-    filename: str = ""
-    mesh: Path | None = None
-    missing: str = ""
-    rgba: tuple[float, float, float, float] | None = None
-
-
-@dataclass(frozen=True)
-class LinkInfo:
-    """One URDF link.
-
-    Attributes:
-        name: link name.
-        mass: mass [kg] (0 without ``<inertial>``).
-        com: (3,) centre of mass in the link frame [m].
-        inertia: (3, 3) inertia about the centre of mass, link-frame axes [kg m^2].
-        collision: first collision primitive as (type, size, origin 4x4), or None;
-            type is "cylinder" (size = (radius, length)), "box" (size = (x, y, z)),
-            "sphere" (radius,) or "mesh" (()).
-        visuals: every ``<visual>``.
-        collisions: every ``<collision>``.
-    """
-
-    name: str
-    mass: float
-    com: FloatArray
-    inertia: FloatArray
-    collision: tuple[str, tuple[float, ...], FloatArray] | None
-    visuals: tuple[GeometryInfo, ...] = ()
-    collisions: tuple[GeometryInfo, ...] = ()
-
-
-@dataclass(frozen=True)
-class JointInfo:
-    """One URDF joint: name, type, parent link, child link (and its placement, axis, limits).
-
-    Attributes:
-        origin: (4, 4) placement of the joint frame in the parent link frame (None: unknown).
-        axis: (3,) unit axis in the joint frame (None: unknown or fixed).
-        lower: lower limit [m or rad], or None.
-        upper: upper limit [m or rad], or None.
-    """
-
-    name: str
-    type: str
-    parent: str
-    child: str
-    origin: FloatArray | None = None
-    axis: FloatArray | None = None
-    lower: float | None = None
-    upper: float | None = None
-
-
-@dataclass(frozen=True)
-class UrdfInfo:
-    """Per-link data and the joint list of a URDF file.
-
-    Attributes:
-        path: the URDF file.
-        name: ``<robot name>``.
-        links, joints: by name, in file order.
-        root: the root link.
-        package_path: directories meshes may be read from (the robot's package first).
-    """
-
-    path: Path
-    name: str
-    links: dict[str, LinkInfo]
-    joints: dict[str, JointInfo]
-    root: str
-    package_path: tuple[Path, ...] = field(default=())
-
-
-def rpy_matrix(rpy: FloatArray) -> FloatArray:
-    """Rotation matrix of URDF roll-pitch-yaw angles [rad] (fixed axes x, y, z)."""
-    r, p, y = rpy
-    cr, sr, cp, sp_, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
-                               math.cos(y), math.sin(y))
-    return np.array([
-        [cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
-        [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
-        [-sp_, cp * sr, cp * cr],
-    ])
 
 
 def _finite(value: Any, shape: tuple[int, ...], where: str, what: str) -> FloatArray:
