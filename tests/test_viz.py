@@ -20,7 +20,8 @@ from conftest import THIRD_PARTY, require
 
 import pinflex
 from pinflex.errors import ConfigError, MissingExtraError
-from pinflex.viz.frames import GAP_FRACTION, hermite_centreline, mode_frames
+from pinflex.viz.centreline import hermite_centreline
+from pinflex.viz.frames import GAP_FRACTION, mode_frames
 from pinflex.viz.objects import meshcat_module
 from pinflex.viz.page import RecordingWindow
 

@@ -24,7 +24,8 @@ import pinflex.viz as viz
 from pinflex.errors import ConfigError
 from pinflex.viz.bending import beam_field, link_slices, skin, station_motions, visual_mesh
 from pinflex.viz.camera import MARGIN, parse_camera
-from pinflex.viz.frames import hermite_centreline, mode_frames
+from pinflex.viz.centreline import hermite_centreline
+from pinflex.viz.frames import mode_frames
 from pinflex.viz.live import port_free
 from pinflex.viz.scene import camera_for, drawn_points
 

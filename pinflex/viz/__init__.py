@@ -1,6 +1,7 @@
 """Modes shown moving: frames (numpy), meshcat scenes, offline HTML pages, PNG stills.
 
 * :mod:`pinflex.viz.frames` what a mode looks like frame by frame (numpy);
+  :mod:`pinflex.viz.centreline` rigid motions and bent centrelines it is drawn with;
   :mod:`pinflex.viz.bending` a flexible link's own geometry bent with the beam;
   :mod:`pinflex.viz.camera` a view that frames every frame;
 * :mod:`pinflex.viz.scene` the meshcat drawing (:func:`animate`);

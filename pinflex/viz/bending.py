@@ -1,7 +1,7 @@
 """A flexible link's own geometry bent with its mode: the beam field anywhere, skinning, slices.
 
 The beam of a flexible link is drawn through its element shape functions (see
-:func:`pinflex.viz.frames.hermite_centreline`): at an axial coordinate ``x`` of an element
+:func:`pinflex.viz.centreline.hermite_centreline`): at an axial coordinate ``x`` of an element
 of axis ``e`` and length ``L`` (``xi = x / L``),
 
 * the centreline moves by ``w(x)``: linear axial part, cubic Hermite transverse part with

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from pinflex.errors import MissingExtraError
 from pinflex.io.meshes import load_mesh
-from pinflex.viz.frames import BeamDrawing
+from pinflex.viz.centreline import BeamDrawing
 from pinflex.viz.visuals import Visual
 
 if TYPE_CHECKING:
