@@ -17,7 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-ROBOTS = Path(__file__).resolve().parents[1] / "robots"
+ROOT = Path(__file__).resolve().parents[1]
+ROBOTS = ROOT / "robots"
+sys.path.insert(0, str(ROOT / "tests"))
+
+from chain_robot import write_chain  # noqa: E402
 
 
 def pkg(tmp: Path, name: str = "2prrr") -> Path:
@@ -30,20 +34,6 @@ def sub(path: Path, old: str, new: str) -> None:
     text = path.read_text()
     assert old in text, (old, path)
     path.write_text(text.replace(old, new, 1))
-
-
-def chain(tmp: Path, n: int = 2000) -> Path:
-    d = tmp / "chain"
-    d.mkdir()
-    body = ['<robot name="chain">', '<link name="l0"/>']
-    for i in range(1, n + 1):
-        body.append(f'<link name="l{i}"><inertial><mass value="1"/><inertia ixx="1e-3" '
-                    f'iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>')
-        body.append(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/>'
-                    f'<child link="l{i}"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>'
-                    f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>')
-    (d / "robot.urdf").write_text("\n".join(body) + "</robot>\n")
-    return d
 
 
 def cases(tmp: Path) -> list[tuple[str, Callable[[], list[str]]]]:
@@ -115,7 +105,7 @@ def cases(tmp: Path) -> list[tuple[str, Callable[[], list[str]]]]:
         ("1e308 pose value in flex.toml", flex_edit("mot1 = 0.0", "mot1 = 1e308")),
         ("elements = 100000 in flex.toml", flex_edit("elements = 4", "elements = 100000")),
         ("--elements 100000", cli("modes", "2prrr", "--elements", "100000")),
-        ("2000-link chain", lambda: ["modes", str(chain(tmp))]),
+        ("2000-link chain", lambda: ["modes", str(write_chain(tmp / "chain", 2000))]),
         ("stiffness 1e308", cli("modes", "2prrr", "--stiffness", "mot1=1e308")),
         ("--pose mot1=nan", cli("modes", "2prrr", "--pose", "mot1=nan")),
         ("NaN wrench", cli("stiffness", "fivebar", "--frame", "tool", "--wrench",

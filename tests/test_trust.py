@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from chain_robot import write_chain
 
 import pinflex
 from pinflex.cli.main import main
@@ -154,15 +155,7 @@ def test_model_too_large_for_memory() -> None:
 
 def test_long_chain_refused_fast(tmp_path: Path) -> None:
     """Before: a 2000-link chain ended in MemoryError inside Pinocchio (after 8 GB)."""
-    n = 2000
-    body = ['<robot name="chain">', '<link name="l0"/>']
-    for i in range(1, n + 1):
-        body.append(f'<link name="l{i}"><inertial><mass value="1"/><inertia ixx="1e-3" '
-                    f'iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>')
-        body.append(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/>'
-                    f'<child link="l{i}"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>'
-                    f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>')
-    (tmp_path / "robot.urdf").write_text("\n".join(body) + "</robot>\n")
+    write_chain(tmp_path, n=2000)
     with pytest.raises(ModelError, match="2001 links; pinflex analyses robots of up to 300"):
         pinflex.load(tmp_path)
 
