@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import MutableMapping
-from dataclasses import replace
 from typing import Any, cast
 
 import numpy as np
@@ -21,7 +20,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from pinflex.core.storage import DENSE_MAX
-from pinflex.core.structure import Beam, LinkReduction
+from pinflex.core.structure import Beam, LinkReduction, evolve
 from pinflex.errors import AnalysisError
 
 FloatArray = NDArray[np.float64]
@@ -191,11 +190,11 @@ def truncate(b: Beam, k: int) -> Beam:
     rec = None
     if b.recovery is not None:
         rec = (b.recovery[0], b.recovery[1][:, :d])
-    return replace(b, local_K=b.local_K[:d, :d], local_M=b.local_M[:d, :d], n_internal=k,
-                   recovery=rec, reduction=LinkReduction(
-                       omega2=b.reduction.omega2[:k], G=b.reduction.G, C=b.reduction.C[:k],
-                       cut=float(b.reduction.omega2[k]) if k < b.reduction.omega2.size
-                       else float("inf")))
+    red = b.reduction
+    return evolve(b, local_K=b.local_K[:d, :d], local_M=b.local_M[:d, :d], n_internal=k,
+                  recovery=rec, reduction=evolve(
+                      red, omega2=red.omega2[:k], C=red.C[:k],
+                      cut=float(red.omega2[k]) if k < red.omega2.size else float("inf")))
 
 
 CLUSTER_RTOL = 1e-6

@@ -13,7 +13,9 @@ expressed in world coordinates at the analysed pose.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +25,30 @@ from pinflex.core.sections import Material, Section
 from pinflex.errors import AnalysisError, ModelError
 
 FloatArray = NDArray[np.float64]
+_T = TypeVar("_T")
+
+
+def evolve(obj: _T, **changes: Any) -> _T:
+    """``dataclasses.replace`` for the frozen value types of this module, without ``__init__``.
+
+    They have no ``__post_init__`` (nothing is re-checked on construction), so a shallow
+    copy with the changed fields set is the object ``replace`` makes: 2.5 us against
+    6.5 us for a Beam's 16 fields, which every pose places and truncates (24 times a pose
+    of the 6-UPS).
+
+    Raises:
+        TypeError: a name that is not a field, or a class with a ``__post_init__``.
+    """
+    fields = getattr(obj, "__dataclass_fields__", {})
+    if hasattr(type(obj), "__post_init__"):
+        raise TypeError(f"evolve: {type(obj).__name__} has a __post_init__; use replace")
+    new = copy.copy(obj)
+    for name, value in changes.items():
+        if name not in fields:
+            raise TypeError(f"evolve: {type(obj).__name__} has no field {name!r}")
+        object.__setattr__(new, name, value)
+    return new
+
 
 GROUND = "ground"
 MASS_MODELS = ("consistent", "lumped")

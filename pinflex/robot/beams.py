@@ -24,7 +24,7 @@ from pinflex.core.elements.beam import local_axes
 from pinflex.core.families import craig_bampton_family, reduction_of
 from pinflex.core.reduction import craig_bampton
 from pinflex.core.sections import Material, Section, circle, describe, rectangle
-from pinflex.core.structure import Beam
+from pinflex.core.structure import Beam, evolve
 from pinflex.errors import ConfigError, ModelError
 from pinflex.options import AUTO, Options
 from pinflex.robot.robot import Robot
@@ -128,8 +128,8 @@ def placed(local: LocalBeams, R: FloatArray, t: FloatArray) -> list[Beam]:
     """
     W = np.einsum("kij,kj->ki", R[local.owner], local.vectors)
     W[local.points] += t[local.owner[local.points]]
-    return [replace(b, nodes=W[n0:n1], axes=None if a < 0 else W[a : a + 3], z_ref=W[z],
-                     x_ref=W[x])
+    return [evolve(b, nodes=W[n0:n1], axes=None if a < 0 else W[a : a + 3], z_ref=W[z],
+                   x_ref=W[x])
             for b, (n0, n1, a, z, x) in zip(local.beams, local.rows, strict=True)]
 
 
