@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from pinflex.core.assembly import Assembly
 from pinflex.core.families import family_size, n_boundary, truncate, whole_clusters
 from pinflex.core.solvers.modal import Eigen
-from pinflex.core.structure import Beam, LinkReduction, Structure
+from pinflex.core.structure import Beam, LinkReduction, Structure, evolve
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -70,14 +70,17 @@ def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReductio
     if not links:
         return []
     nbs = [n_boundary(b) for b in links]
-    rows = np.concatenate([a.layout.beam_offset[b.name] + np.arange(nb)
+    offsets = a.layout.beam_offset
+    rows = np.concatenate([np.arange(offsets[b.name], offsets[b.name] + nb)
                            for b, nb in zip(links, nbs, strict=True)])
     ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)  # world axes, one product
-    R = np.stack([b.axes if b.axes is not None else np.eye(3) for b in links])
+    R = np.array([b.axes if b.axes is not None else np.eye(3) for b in links])
     ul = np.matmul(np.repeat(R, [nb // 3 for nb in nbs], axis=0), ub).reshape(-1, n)
-    ends = np.cumsum(nbs)
-    return [(b.name, cast(LinkReduction, b.reduction), ul[e - nb : e])
-            for b, nb, e in zip(links, nbs, ends, strict=True)]
+    out, e = [], 0
+    for b, nb in zip(links, nbs, strict=True):
+        out.append((b.name, cast(LinkReduction, b.reduction), ul[e : e + nb]))
+        e += nb
+    return out
 
 
 def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, float]:
@@ -85,11 +88,12 @@ def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, floa
 
     ``ul``: (..., nb, n) boundary motions of links of this family (one or a stack).
     """
-    g = np.sum(ul * (red.G @ ul), axis=-2)
-    c = red.C[:k] @ ul  # (..., k, n)
-    q = g - np.sum(c * c / red.omega2[:k, None], axis=-2)
+    *lead, nb, n = ul.shape
+    U = np.moveaxis(ul, -2, 0).reshape(nb, -1)  # every link's motions side by side: one product
+    c = red.C[:k] @ U  # (k, ... n)
+    q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
-    return np.clip(q, 0.0, None), cut
+    return np.clip(q, 0.0, None).reshape(*lead, n), cut
 
 
 def _bound(theta: FloatArray, lin: FloatArray, quad: FloatArray) -> FloatArray:
@@ -266,8 +270,8 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     ks = _whole({b.name: b for b in s.beams if family_size(b)},
                 {b.name: min(start.get(b.name, family_size(b)), family_size(b))
                  for b in s.beams if family_size(b)})
-    st = replace(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
-                                for b in s.beams))
+    st = evolve(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
+                               for b in s.beams))
     a = assemble(st)
     eig = eigen(a, np.arange(a.n))
     est = error_estimates(a, eig.omega2, eig.shapes)
@@ -357,8 +361,17 @@ def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:
 def _band_kept(s: Structure, omega2: FloatArray, ks: dict[str, int]) -> bool:
     """Every link keeps its fixed-interface modes below :data:`BAND` x the top frequency."""
     top = BAND * BAND * float(np.clip(omega2, 0.0, None).max(initial=0.0))
-    return all(int(np.searchsorted(b.reduction.omega2, top, side="right")) <= ks[b.name]
-               for b in s.beams if b.reduction is not None and b.name in ks)
+    below: dict[int, int] = {}  # per spectrum: equal links share their family's
+    for b in s.beams:
+        if b.reduction is None or b.name not in ks:
+            continue
+        w = b.reduction.omega2
+        k = below.get(id(w))
+        if k is None:
+            k = below[id(w)] = int(np.searchsorted(w, top, side="right"))
+        if k > ks[b.name]:
+            return False
+    return True
 
 
 def _internal_q(a: Assembly, kmax: dict[str, int]) -> dict[str, int] | None:
