@@ -91,8 +91,8 @@ def solve(
             C = np.hstack([Md @ massive, massless])
             Qf, _ = sla.qr(C, mode="full")
             basis = Qf[:, C.shape[1] :]
-            Kd = basis.T @ Kd @ basis
-            Md = basis.T @ Md @ basis
+            Kd = _symmetric(basis.T @ Kd @ basis)
+            Md = _symmetric(basis.T @ Md @ basis)
         n = min(n, Kd.shape[0])
         w, V = _dense(Kd, Md, n)
         _check_definite(w)
@@ -198,7 +198,8 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     and inverse-iterates), ``v = L^-T y`` (trtrs). What ``scipy.linalg.eigh(...,
     driver="gvx")`` does, without its wrapper: 10.8 M against 11.3 M instructions
     (callgrind) on the 6-UPS's 150-DOF model, where the tridiagonal reduction and sygst
-    are most of it.
+    are most of it. A stiffness with a diagonal block (reduced links' modal coordinates)
+    is factored from its other rows only (:func:`_modal_block`).
     """
     N = K.shape[0]
     k = min(k, N)
