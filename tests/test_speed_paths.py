@@ -9,6 +9,8 @@ not depend on the poses analysed before), not a copied value.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -177,3 +179,24 @@ def test_equal_links_are_sized_alike() -> None:
     f = res.frequencies_hz
     np.testing.assert_allclose(f[1], f[0], rtol=1e-9)
     np.testing.assert_allclose(f[5], f[4], rtol=1e-9)
+
+
+def test_equal_links_share_their_local_matrices() -> None:
+    """The bundled 6-UPS's twelve leg tubes (lower and upper alike: 4 elements of
+    0.108 m, one section and material) are one element mesh built once, value-keyed in
+    the Robot's cache; a link of other lengths gets its own."""
+    from pinflex.core.assembly.links import local_link_matrices
+
+    robot = pinflex.load("stewart")
+    pinflex.modes(robot, n=4)
+    keys = [k for k in robot.cache if isinstance(k, tuple) and k[0] == "straight link matrices"]
+    assert len(keys) == 1
+    lower = [b for b in pinflex.modes(robot, n=4, reduce=False).assembly.structure.beams
+             if b.name.startswith("lower")]
+    a = local_link_matrices(lower[0], robot.cache)
+    b = local_link_matrices(lower[1], robot.cache)
+    assert a[0] is b[0] and not a[0].flags.writeable  # one read-only pair, shared
+    stretched = dataclasses.replace(lower[0], local_K=None, local_M=None,
+                                    nodes=lower[0].nodes * 1.01)
+    K, _ = local_link_matrices(stretched, robot.cache)
+    assert K is not a[0] and not np.array_equal(K, a[0])

@@ -66,7 +66,7 @@ def local_beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArr
                           for e in spec.ends]
         local = _beam(robot, ln, ident, atts_local, data, opts, scale, ends_local)
         if local.kind == "elements":  # its matrices in its own axes, built once
-            Kl, Ml = local_link_matrices(local)
+            Kl, Ml = local_link_matrices(local, robot.cache)
             local = replace(local, local_K=Kl, local_M=Ml)
         robot.cache[key] = local
     return local
@@ -267,7 +267,7 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
     m = beam.nodes.shape[0]
     if m == len(bn):
         return beam
-    Kl, Ml = local_link_matrices(beam)
+    Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache)

@@ -3,14 +3,15 @@
 A straight link's matrices in its own axes depend on its element lengths, section,
 material and beam theory, not on the pose: per pose only the rotation
 (:func:`rotate_block`) is applied. Who keeps the local matrices between poses is the
-caller's business (the Robot adapter stores them in the link's local ``Beam``); nothing
-is cached here.
+caller's business (the Robot adapter stores them in the link's local ``Beam``, and passes
+its cache so that equal links share theirs); nothing is cached here otherwise.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import MutableMapping, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,16 +60,30 @@ def straight_link_matrices(
     return K, M
 
 
-def local_link_matrices(b: Beam) -> tuple[FloatArray, FloatArray]:
-    """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs."""
+def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
+                        ) -> tuple[FloatArray, FloatArray]:
+    """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs.
+
+    Args:
+        b: the link.
+        cache: the caller's cache (a Robot's): links with equal element lengths, sections,
+            material and theory (the legs of a hexapod) share one pair of read-only
+            matrices, keyed by those values.
+    """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
     L = np.linalg.norm(np.diff(b.nodes, axis=0), axis=1)
     if np.any(L <= 1e-12):
         raise ModelError(f"link {b.name!r}: zero-length beam element")
-    key = tuple(np.round(L, 12).tolist())
-    return straight_link_matrices(key, b.section, b.material, b.theory, b.mass_model == "lumped",
-                                  b.sections)
+    args = (tuple(np.round(L, 12).tolist()), b.section, b.material, b.theory,
+            b.mass_model == "lumped", b.sections)
+    if cache is None:
+        return straight_link_matrices(*args)
+    key = ("straight link matrices", *args)
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = straight_link_matrices(*args)
+    return cast("tuple[FloatArray, FloatArray]", hit)
 
 
 def beam_axes(b: Beam) -> FloatArray:
