@@ -224,11 +224,12 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
         if reduction == AUTO:
             beam = reduce_beam_auto(beam, bn, robot.cache)
         else:
-            beam = reduce_beam(beam, bn, int(reduction))
+            beam = reduce_beam(beam, bn, int(reduction), robot.cache)
     return beam
 
 
-def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
+def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int,
+                cache: MutableMapping[Any, Any] | None = None) -> Beam:
     """Craig-Bampton reduction of a meshed beam onto some of its nodes.
 
     The reduction is done in the beam's local axes, where the matrices do not depend on
@@ -239,6 +240,8 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
         beam: a beam of kind "elements".
         boundary_nodes: indices of the nodes kept (ends and attachment nodes).
         n_modes: number of fixed-interface modes kept (capped by the interior size).
+        cache: the caller's cache (a Robot's): equal links share their element mesh
+            (:func:`~pinflex.core.assembly.links.local_link_matrices`).
     """
     bn = sorted(set(boundary_nodes))
     m = beam.nodes.shape[0]
@@ -246,7 +249,7 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int) -> Beam:
     if interior == 0:
         return beam
     k = max(0, min(int(n_modes), interior - 1))
-    Kl, Ml = local_link_matrices(beam)
+    Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k)
