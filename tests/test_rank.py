@@ -32,3 +32,29 @@ def test_metres_and_radians_compare() -> None:
     e = eliminate(C, scale)
     N = null_space(C, scale)
     assert e.rank == 2 and N.shape[1] == 1
+
+
+def test_equal_columns_are_pivoted_in_z_order() -> None:
+    """Columns of equal norm (a symmetric robot's) give the same split whatever the
+    round-off: the first in z order is the slave (PIVOT_PREFERENCE), where plain pivoting
+    takes the one larger by 1e-15. A column larger by more than the 1 % preference is
+    still the pivot: the split is that of plain pivoting whenever the norms decide it."""
+    scale = np.ones(3)
+    for eps in (0.0, 1e-15, -1e-15):
+        e = eliminate(np.array([[1.0, 1.0 + eps, 0.5]]), scale)
+        np.testing.assert_array_equal(e.slaves, [0])
+        np.testing.assert_allclose(e.X, [[-(1.0 + eps), -0.5]], rtol=1e-15)
+    e = eliminate(np.array([[1.0, 1.05, 0.5]]), scale)
+    np.testing.assert_array_equal(e.slaves, [1])
+
+
+def test_slaves_are_in_z_order() -> None:
+    """One split, one Elimination layout: slaves sorted, X's rows with them (z = T q)."""
+    rng = np.random.default_rng(3)
+    C = rng.standard_normal((4, 9))
+    e = eliminate(C, np.ones(9))
+    assert np.all(np.diff(e.slaves) > 0)
+    q = rng.standard_normal(e.masters.size)
+    z = np.zeros(9)
+    z[e.masters], z[e.slaves] = q, e.X @ q
+    np.testing.assert_allclose(C @ z, 0.0, atol=1e-12)

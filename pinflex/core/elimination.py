@@ -24,6 +24,21 @@ from pinflex.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 
+PIVOT_PREFERENCE = 1e-2
+"""Columns whose scaled norms are within this (relative) are pivoted in z order.
+
+A symmetric robot's closure equations have columns of equal norm, and which of them the
+pivoted QR takes then hangs on round-off: the 6-UPS's split changed with the pose
+(20 distinct splits over 31 poses), with the same frequencies to 1e-14. Weighting column
+``j`` of ``n`` by ``1 + PIVOT_PREFERENCE (n - j) / n`` breaks such ties in a fixed order (2
+splits over the same poses), so the split does not depend on the BLAS in use and neighbouring poses
+share it (and their assembly places, :meth:`~pinflex.core.assembly.raw.Projection._placement`).
+The weights are within 1 % of one, so the rank test and the conditioning of the slave
+block are those of plain pivoting to 1 %; they are a change of scale of the coordinates,
+undone in ``X``: the same elimination. The slaves are then kept in z order (``X``'s rows
+with them), so one split is one :class:`Elimination` layout whatever the pivot order.
+"""
+
 
 @dataclass(frozen=True)
 class Elimination:
@@ -91,6 +106,7 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     m = C.shape[0]
     if m == 0:
         return Elimination(n_z, np.arange(n_z), 0, 0)
+    col_scale = col_scale * (1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z)
     Cs = scaled_rows(C, col_scale)
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
@@ -108,8 +124,9 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     X[ax < 1e-14 * max(1.0, float(ax.max(initial=0.0)))] = 0.0
     order = np.argsort(masters_perm)
     masters = masters_perm[order]
-    X = X[:, order]
-    return Elimination(n_z, masters, rank, m, slaves.astype(np.int64), X)
+    s_order = np.argsort(slaves)
+    return Elimination(n_z, masters, rank, m, slaves[s_order].astype(np.int64),
+                       X[s_order][:, order])
 
 
 def _pivoted_qr(A: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
