@@ -80,6 +80,20 @@ def test_plan_of_one_pose_assembles_the_others_with_the_same_numbers(name, optio
         _same(assemble(st, formulation, plan=plan), assemble(st, formulation))
 
 
+def test_projection_places_are_kept_per_split():
+    """The dense projection's places are made once per elimination split and reused: the
+    poses assembled twice through one plan (the second time from the kept places) have
+    the numbers of a fresh assembly, and the plan keeps one entry per split seen."""
+    sts = _structures("stewart", reduce=2)
+    plan = AssemblyPlan.of(sts[0], "exact")
+    splits = set()
+    for st in sts + sts:
+        a = assemble(st, plan=plan)
+        _same(a, assemble(st))
+        splits.add(a.elimination.slaves.tobytes())
+    assert len(plan.projection._places) == len(splits)
+
+
 @pytest.mark.parametrize("formulation", FORMS)
 def test_sparse_path_with_a_plan(formulation):
     sts = _structures("fivebar", reduce=False, elements=20)

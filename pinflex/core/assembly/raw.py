@@ -14,7 +14,7 @@ the few coordinates the closures touch.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -29,6 +29,9 @@ from pinflex.core.structure import Beam, Structure
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+PLACES_KEPT = 8
+"""Partitions (master-slave splits) of one projection whose places are kept."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,8 @@ class Projection:
         rigid: the rigid bodies with mass, grouped.
         spring_z: z coordinates of the sprung joint coordinates.
         spring_at: their positions in the stacked joint stiffnesses.
+        _places: per partition of the elimination (its slaves), where each projected
+            value goes (:meth:`_placement`); a few kept, made on first use.
     """
 
     n_z: int
@@ -88,6 +93,7 @@ class Projection:
     rigid: tuple[RigidGroup, ...]
     spring_z: IntArray
     spring_at: IntArray
+    _places: dict[bytes, IntArray] = field(default_factory=dict, repr=False, compare=False)
 
     @staticmethod
     def of(s: Structure, prog: TreeProgram, sprung: NDArray[np.bool_]) -> Projection:
@@ -140,6 +146,42 @@ class Projection:
             stiffness: (n_theta,) the joint stiffnesses (stacked).
             elim: the elimination of the closure (and condensation) equations.
         """
+        n_q, r, n_z = elim.masters.size, elim.slaves.size, self.n_z
+        key = elim.slaves.tobytes()
+        at = self._places.get(key)
+        if at is None:
+            at = self._places[key] = self._placement(elim)
+        V = tree.V
+        val: list[FloatArray] = [stiffness[self.spring_at]]
+        for g in self.beams:
+            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, g.stack[1]]
+            nb, ke = g.cols.shape
+            A = V[:, g.cols.ravel()].reshape(6, nb, ke).transpose(1, 0, 2)
+            KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
+            top = A.transpose(0, 2, 1) @ KT[..., g.entry, :]
+            blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
+            blk = 0.5 * (blk + blk.swapaxes(-1, -2))
+            val += [blk[0].ravel(), blk[1].ravel()]
+        for rg in self.rigid:
+            nb, k = rg.cols.shape
+            A = V[:, rg.cols.ravel()].reshape(6, nb, k).transpose(1, 0, 2)
+            Mb = _rigid_masses(s, rg.index)
+            blk = A.transpose(0, 2, 1) @ Mb @ A
+            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
+        s0, dump = n_q * n_q, 2 * n_q * n_q + 2 * r * n_z
+        buf: FloatArray = np.bincount(at, np.concatenate(val),
+                                      minlength=dump + 1).astype(float, copy=False)
+        KM = buf[: 2 * s0].reshape(2, n_q, n_q)
+        _correct(KM, buf[2 * s0 : dump].reshape(2, r, n_z), elim.X)
+        return KM[0], KM[1]
+
+    def _placement(self, elim: Elimination) -> IntArray:
+        """Where each value of :meth:`generalised` goes in its buffer, for this partition.
+
+        The places depend on which z coordinates are masters and which slaves only (not
+        on the pose's numbers), so they are kept per partition (:attr:`_places`): a robot
+        away from singular poses keeps one.
+        """
         m, sl = elim.masters, elim.slaves
         n_q, r, n_z = m.size, sl.size, self.n_z
         pz = np.empty(n_z, dtype=np.int64)  # z -> position: masters first (q), then slaves
@@ -162,31 +204,14 @@ class Projection:
                 f[bad] = g[bad] = dump
             return f.ravel(), g.ravel()
 
-        V = tree.V
         idx: list[IntArray] = [rows[self.spring_z] + pz[self.spring_z]]
-        val: list[FloatArray] = [stiffness[self.spring_at]]
         for g in self.beams:
-            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, g.stack[1]]
-            nb, ke = g.cols.shape
-            A = V[:, g.cols.ravel()].reshape(6, nb, ke).transpose(1, 0, 2)
-            KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
-            top = A.transpose(0, 2, 1) @ KT[..., g.entry, :]
-            blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
-            blk = 0.5 * (blk + blk.swapaxes(-1, -2))
             idx += place(g.z)
-            val += [blk[0].ravel(), blk[1].ravel()]
         for rg in self.rigid:
-            nb, k = rg.cols.shape
-            A = V[:, rg.cols.ravel()].reshape(6, nb, k).transpose(1, 0, 2)
-            Mb = _rigid_masses(s, rg.index)
-            blk = A.transpose(0, 2, 1) @ Mb @ A
             idx.append(place(rg.z)[1])
-            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
-        buf: FloatArray = np.bincount(np.concatenate(idx), np.concatenate(val),
-                                      minlength=dump + 1).astype(float, copy=False)
-        KM = buf[: 2 * s0].reshape(2, n_q, n_q)
-        _correct(KM, buf[2 * s0 : dump].reshape(2, r, n_z), elim.X)
-        return KM[0], KM[1]
+        if len(self._places) >= PLACES_KEPT:
+            self._places.clear()
+        return frozen(np.concatenate(idx))
 
 
 def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
