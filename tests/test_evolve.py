@@ -40,3 +40,22 @@ def test_evolve_refuses_what_replace_would_check() -> None:
         evolve(beam, mass=1.0)
     with pytest.raises(TypeError, match="__post_init__"):
         evolve(Options(), elements=3)  # Options validates in __post_init__
+
+
+def test_evolve_refuses_slots_and_the_module_has_no_cached_attributes() -> None:
+    """evolve copies the instance dictionary: a class with slots is refused, and no value
+    type of core.structure caches a derived attribute (it would be copied stale)."""
+    import functools
+
+    from pinflex.core import structure
+
+    @dataclasses.dataclass(frozen=True, slots=True)
+    class Slotted:
+        x: int
+
+    with pytest.raises(TypeError, match="slots"):
+        evolve(Slotted(1), x=2)
+    for cls in vars(structure).values():
+        if isinstance(cls, type) and dataclasses.is_dataclass(cls):
+            assert not any(isinstance(v, functools.cached_property)
+                           for v in vars(cls).values()), cls.__name__

@@ -13,7 +13,6 @@ expressed in world coordinates at the analysed pose.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -31,21 +30,28 @@ _T = TypeVar("_T")
 def evolve(obj: _T, **changes: Any) -> _T:
     """``dataclasses.replace`` for the frozen value types of this module, without ``__init__``.
 
-    They have no ``__post_init__`` (nothing is re-checked on construction), so a shallow
-    copy with the changed fields set is the object ``replace`` makes: 2.5 us against
-    6.5 us for a Beam's 16 fields, which every pose places and truncates (24 times a pose
-    of the 6-UPS).
+    They have no ``__post_init__`` (nothing is re-checked on construction) and no cached
+    attributes, so a copy of the instance's fields with the changed ones set is the object
+    ``replace`` makes. Copied as the instance dictionary: 2.2 us to change one of a Beam's
+    16 fields, against 3.4 us through ``copy.copy`` and 6.3 us for ``replace``; a pose of
+    the 6-UPS places and truncates 36 such objects.
 
     Raises:
-        TypeError: a name that is not a field, or a class with a ``__post_init__``.
+        TypeError: a name that is not a field, or a class with a ``__post_init__`` or
+            without an instance dictionary (slots).
     """
+    cls = type(obj)
     fields = getattr(obj, "__dataclass_fields__", {})
-    if hasattr(type(obj), "__post_init__"):
-        raise TypeError(f"evolve: {type(obj).__name__} has a __post_init__; use replace")
-    new = copy.copy(obj)
+    if hasattr(cls, "__post_init__"):
+        raise TypeError(f"evolve: {cls.__name__} has a __post_init__; use replace")
+    state = getattr(obj, "__dict__", None)
+    if state is None:
+        raise TypeError(f"evolve: {cls.__name__} has slots; use replace")
+    new = object.__new__(cls)
+    new.__dict__.update(state)
     for name, value in changes.items():
         if name not in fields:
-            raise TypeError(f"evolve: {type(obj).__name__} has no field {name!r}")
+            raise TypeError(f"evolve: {cls.__name__} has no field {name!r}")
         object.__setattr__(new, name, value)
     return new
 
