@@ -229,16 +229,22 @@ def main() -> None:
         else:
             grid = {"mot1": np.linspace(-0.15, 0.15, side),
                     "mot2": np.linspace(-0.15, 0.15, side)}
+        # as a user runs it (mode tracking on, the default), then without tracking: its
+        # frequencies ascending, compared with the full mesh's
+        t = time.perf_counter()
+        pinflex.map(robot, grid=grid, n=6, processes=1)
+        rate = side * side / (time.perf_counter() - t)
         t = time.perf_counter()
         m = pinflex.map(robot, grid=grid, n=6, processes=1, track=False)
-        rate = side * side / (time.perf_counter() - t)
+        rate_plain = side * side / (time.perf_counter() - t)
         mf = pinflex.map(robot, grid=grid, n=6, processes=1, track=False,
                          options={"reduce": False})
         ok = m.ok & mf.ok
         dev = float(np.nanmax(np.abs(m.frequencies_hz[ok] / mf.frequencies_hz[ok] - 1)))
-        print(f"  map ({side}x{side} poses, 6 modes, 1 process): pinflex {rate:7.1f} poses/s "
-              f"(max deviation from the full mesh {dev:.1e}); OpenSees {1 / t_os:7.1f} "
-              f"poses/s -> {rate * t_os:5.3g}x" + target(name, "map", rate))
+        print(f"  map ({side}x{side} poses, 6 modes, 1 process, default options): pinflex "
+              f"{rate:7.1f} poses/s ({rate_plain:.1f} without mode tracking; max deviation "
+              f"from the full mesh {dev:.1e}); OpenSees {1 / t_os:7.1f} poses/s -> "
+              f"{rate * t_os:5.3g}x" + target(name, "map", rate))
     shutil.rmtree(tmp, ignore_errors=True)
 
 

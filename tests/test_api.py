@@ -125,6 +125,19 @@ def test_mode_shapes_are_mass_normalised() -> None:
     np.testing.assert_allclose(np.diag(W), (2 * np.pi * res.frequencies_hz) ** 2, rtol=1e-8)
 
 
+def test_raw_node_shapes_are_the_raw_nodes_of_each_mode() -> None:
+    """The maps' one-product shapes equal :meth:`raw_nodes` mode by mode (to round-off:
+    one matrix product against one per mode), without the reduced links' modal rows."""
+    res = pinflex.modes(pinflex.load("stewart"), n=6)
+    X = res.raw_node_shapes(4)
+    assert X.shape == (res.raw_nodes(1).size, 4)
+    assert X.shape[0] < res.raw(1).size  # the modal coordinates are left out
+    for k in range(4):
+        np.testing.assert_allclose(X[:, k], res.raw_nodes(k + 1), rtol=0,
+                                   atol=1e-12 * np.abs(X[:, k]).max())
+    assert res.raw_node_shapes().shape[1] == 6 and res.raw_node_shapes(99).shape[1] == 6
+
+
 def test_wheel_carries_robots(tmp_path: Path) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],

@@ -154,7 +154,7 @@ class Evaluator:
         f[:m] = res.frequencies_hz[:m]
         shapes = None
         if job.track and m:
-            shapes = np.column_stack([res.raw_nodes(k + 1) for k in range(m)])
+            shapes = res.raw_node_shapes(m)
             if m < job.n:
                 shapes = np.hstack([shapes, np.zeros((shapes.shape[0], job.n - m))])
         stiff, reason = math.nan, ""
