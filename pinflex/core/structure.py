@@ -32,7 +32,7 @@ def evolve(obj: _T, **changes: Any) -> _T:
 
     They have no ``__post_init__`` (nothing is re-checked on construction) and no cached
     attributes, so a copy of the instance's fields with the changed ones set is the object
-    ``replace`` makes. Copied as the instance dictionary: 2.2 us to change one of a Beam's
+    ``replace`` makes. Copied as the instance dictionary: about 2.3 us to change one of a Beam's
     16 fields, against 3.4 us through ``copy.copy`` and 6.3 us for ``replace``; a pose of
     the 6-UPS places and truncates 36 such objects.
 
@@ -47,12 +47,13 @@ def evolve(obj: _T, **changes: Any) -> _T:
     state = getattr(obj, "__dict__", None)
     if state is None:
         raise TypeError(f"evolve: {cls.__name__} has slots; use replace")
+    unknown = changes.keys() - fields.keys()
+    if unknown:
+        raise TypeError(f"evolve: {cls.__name__} has no field {min(unknown)!r}")
     new = object.__new__(cls)
-    new.__dict__.update(state)
-    for name, value in changes.items():
-        if name not in fields:
-            raise TypeError(f"evolve: {cls.__name__} has no field {name!r}")
-        object.__setattr__(new, name, value)
+    values = new.__dict__
+    values.update(state)
+    values.update(changes)
     return new
 
 
