@@ -1,0 +1,54 @@
+"""The benchmark scripts run, and what they print of accuracy holds (never their timings).
+
+Each script runs on its smallest settings in a subprocess, as a user runs it. Timings are
+not asserted (the machine is shared; speed targets are the benchmarks' own business), but
+the accuracy each one prints is: the default maps within issue 11's 0.05 % of the full
+mesh, the default analysis within the bound it states.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(*args: str) -> str:
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True,
+                          timeout=600, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def test_bench_speed_runs_and_its_accuracy_holds() -> None:
+    out = _run("benchmarks/bench_speed.py", "--repeat", "1", "--map-side", "2")
+    for name in ("stewart", "fivebar"):
+        assert f"\n{name}:" in out
+    # pinflex default vs converged, and its stated bound vs its own full mesh
+    acc = re.findall(r"pinflex default ([0-9.e+-]+) \(stated bound vs its full mesh ([0-9.e+-]+)",
+                     out)
+    assert len(acc) == 2
+    for err, bound in acc:
+        assert float(err) < 1e-3  # issue 11: within 0.1 % of the converged reference
+        assert float(bound) <= 1e-4  # the default tolerance
+    devs = re.findall(r"max deviation from the full mesh ([0-9.e+-]+)", out)
+    assert len(devs) == 2 and all(float(d) <= 5e-4 for d in devs)
+
+
+def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:
+    out = _run("benchmarks/bench_maps.py", "--side", "3")
+    default = [line for line in out.splitlines() if line.strip().startswith("default")]
+    assert len(default) == 4
+    assert all("(within 5e-04)" in line for line in default), out
+
+
+@pytest.mark.parametrize("args", [("benchmarks/bench_stewart.py", "--repeat", "1"),
+                                  ("benchmarks/validation_table.py",)],
+                         ids=lambda a: Path(a[0]).name)
+def test_benchmark_runs(args: tuple[str, ...]) -> None:
+    assert _run(*args).strip()
