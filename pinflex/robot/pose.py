@@ -295,10 +295,12 @@ def _newton(robot: Robot, data: pin.Data, q: FloatArray, free: NDArray[np.intp],
         Jf = w[:, None] * J[:, free]
         g = Jf.T @ wr
         H = Jf.T @ Jf
-        damping = np.diag(1.0 + np.diag(H))
+        damping = 1.0 + H.diagonal()  # Marquardt's: I + diag(H), on the diagonal
         while True:
+            A = H.copy()
+            A.flat[:: A.shape[0] + 1] += lam * damping
             dv = np.zeros(model.nv)
-            dv[free] = -_solve(H + lam * damping, g)
+            dv[free] = -_solve(A, g)
             qn = pin.integrate(model, q, dv)
             rn = _residual(robot, data, qn, target)
             wrn = w * rn
