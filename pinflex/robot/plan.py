@@ -11,7 +11,7 @@ on); the compound joints are found once per Robot (:mod:`pinflex.robot.topology`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -49,6 +49,8 @@ class PlannedJoint:
         columns: (start, stop) of its kept velocity columns in :attr:`Plan.columns`.
         stiffness: per kept column [N/m or N m/rad].
         kind: type label. actuated: an actuator. members: URDF joint names.
+        stiffness_array: ``stiffness`` as a read-only array, which every pose's
+            :class:`~pinflex.core.structure.Joint` shares.
     """
 
     name: str
@@ -61,6 +63,12 @@ class PlannedJoint:
     kind: str
     actuated: bool
     members: tuple[str, ...]
+    stiffness_array: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        k = np.array(self.stiffness, dtype=float)
+        k.flags.writeable = False
+        object.__setattr__(self, "stiffness_array", k)
 
 
 @dataclass(frozen=True)

@@ -60,12 +60,11 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
     P = _points(robot, data, p)
     axes = _axes(data.J, P, p)
     joints = []
-    for j in p.joints:
+    for j in p.joints:  # axes: views of this pose's array; stiffness: read-only, shared
         a, b = j.columns
         joints.append(Joint(j.name, Attachment(j.parent, P[j.origin]),
-                            Attachment(j.child, P[j.point]), axes[:, a:b].copy(),
-                            np.array(j.stiffness, dtype=float), j.kind, j.actuated,
-                            j.members))
+                            Attachment(j.child, P[j.point]), axes[:, a:b], j.stiffness_array,
+                            j.kind, j.actuated, j.members))
     rigid = []
     for body in p.rigid:
         parts = []
