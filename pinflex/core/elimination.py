@@ -28,15 +28,16 @@ PIVOT_PREFERENCE = 1e-2
 """Columns whose scaled norms are within this (relative) are pivoted in z order.
 
 A symmetric robot's closure equations have columns of equal norm, and which of them the
-pivoted QR takes then hangs on round-off: the 6-UPS's split changed with the pose
-(20 distinct splits over 31 poses), with the same frequencies to 1e-14. Weighting column
-``j`` of ``n`` by ``1 + PIVOT_PREFERENCE (n - j) / n`` breaks such ties in a fixed order (2
-splits over the same poses), so the split does not depend on the BLAS in use and neighbouring poses
-share it (and their assembly places, :meth:`~pinflex.core.assembly.raw.Projection._placement`).
-The weights are within 1 % of one, so the rank test and the conditioning of the slave
-block are those of plain pivoting to 1 %; they are a change of scale of the coordinates,
-undone in ``X``: the same elimination. The slaves are then kept in z order (``X``'s rows
-with them), so one split is one :class:`Elimination` layout whatever the pivot order.
+pivoted QR takes then hangs on round-off: the 6-UPS's split changed with the pose (20
+distinct splits over 31 poses), with the same frequencies to 1e-14. Weighting column ``j``
+of ``n`` by ``1 + PIVOT_PREFERENCE (n - j) / n`` breaks such ties in a fixed order (2
+splits over the same poses): where norms are equal the split no longer depends on the last
+digits of the BLAS in use, and neighbouring poses share it (and their assembly places,
+:meth:`~pinflex.core.assembly.raw.Projection._placement`). The weights are within 1 % of
+one, so the rank test and the conditioning of the slave block are those of plain pivoting
+to 1 %; they are a change of scale of the coordinates, undone in ``X``: the same
+elimination. The slaves are then kept in z order (``X``'s rows with them), so one split is
+one :class:`Elimination` layout whatever the pivot order.
 """
 
 

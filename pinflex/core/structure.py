@@ -32,9 +32,9 @@ def evolve(obj: _T, **changes: Any) -> _T:
 
     They have no ``__post_init__`` (nothing is re-checked on construction) and no cached
     attributes, so a copy of the instance's fields with the changed ones set is the object
-    ``replace`` makes. Copied as the instance dictionary: about 2.3 us to change one of a Beam's
-    16 fields, against 3.4 us through ``copy.copy`` and 6.3 us for ``replace``; a pose of
-    the 6-UPS places and truncates 36 such objects.
+    ``replace`` makes. Copied as the instance dictionary: about 2.3 us to change one of a
+    Beam's 16 fields, against 3.4 us through ``copy.copy`` and 6.3 us for ``replace``; a
+    pose of the 6-UPS places and truncates 36 such objects.
 
     Raises:
         TypeError: a name that is not a field, or a class with a ``__post_init__`` or
