@@ -93,7 +93,8 @@ class Projection:
     rigid: tuple[RigidGroup, ...]
     spring_z: IntArray
     spring_at: IntArray
-    _places: dict[bytes, IntArray] = field(default_factory=dict, repr=False, compare=False)
+    _places: dict[bytes, tuple[IntArray, int]] = field(default_factory=dict, repr=False,
+                                                       compare=False)
 
     @staticmethod
     def of(s: Structure, prog: TreeProgram, sprung: NDArray[np.bool_]) -> Projection:
@@ -146,11 +147,13 @@ class Projection:
             stiffness: (n_theta,) the joint stiffnesses (stacked).
             elim: the elimination of the closure (and condensation) equations.
         """
-        n_q, r, n_z = elim.masters.size, elim.slaves.size, self.n_z
         key = elim.slaves.tobytes()
-        at = self._places.get(key)
-        if at is None:
-            at = self._places[key] = self._placement(elim)
+        kept = self._places.get(key)
+        if kept is None:
+            if len(self._places) >= PLACES_KEPT:
+                self._places.clear()
+            kept = self._places[key] = self._placement(elim)
+        at, dump = kept
         V = tree.V
         val: list[FloatArray] = [stiffness[self.spring_at]]
         for g in self.beams:
@@ -168,19 +171,23 @@ class Projection:
             Mb = _rigid_masses(s, rg.index)
             blk = A.transpose(0, 2, 1) @ Mb @ A
             val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
-        s0, dump = n_q * n_q, 2 * n_q * n_q + 2 * r * n_z
+        n_q, r = elim.masters.size, elim.slaves.size
         buf: FloatArray = np.bincount(at, np.concatenate(val),
                                       minlength=dump + 1).astype(float, copy=False)
-        KM = buf[: 2 * s0].reshape(2, n_q, n_q)
-        _correct(KM, buf[2 * s0 : dump].reshape(2, r, n_z), elim.X)
+        KM = buf[: 2 * n_q * n_q].reshape(2, n_q, n_q)
+        _correct(KM, buf[2 * n_q * n_q : dump].reshape(2, r, self.n_z), elim.X)
         return KM[0], KM[1]
 
-    def _placement(self, elim: Elimination) -> IntArray:
+    def _placement(self, elim: Elimination) -> tuple[IntArray, int]:
         """Where each value of :meth:`generalised` goes in its buffer, for this partition.
 
         The places depend on which z coordinates are masters and which slaves only (not
         on the pose's numbers), so they are kept per partition (:attr:`_places`): a robot
         away from singular poses keeps one.
+
+        Returns:
+            The place of every value, and the buffer's dump index (past ``K``, ``M`` and
+            their slave rows).
         """
         m, sl = elim.masters, elim.slaves
         n_q, r, n_z = m.size, sl.size, self.n_z
@@ -209,9 +216,7 @@ class Projection:
             idx += place(g.z)
         for rg in self.rigid:
             idx.append(place(rg.z)[1])
-        if len(self._places) >= PLACES_KEPT:
-            self._places.clear()
-        return frozen(np.concatenate(idx))
+        return frozen(np.concatenate(idx)), dump
 
 
 def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
