@@ -371,6 +371,9 @@ def describe_mechanisms(a: Assembly) -> tuple[Mechanism, ...]:
                 o = a.layout.rigid_offset[r.name]
                 bodies.append((float(np.abs(x[o : o + 6]).max()), r.name))
         top = max((v for v, _ in bodies), default=0.0)
-        moving = tuple(n for v, n in sorted(bodies, reverse=True) if v > 1e-6 * top and n != GROUND)
+        # largest motion first; motions equal to round-off (a rigid-body motion moves
+        # several bodies alike) by name, so the order does not hang on the last digits
+        rank = sorted(bodies, key=lambda b: (-round(b[0] / top, 9) if top > 0 else 0.0, b[1]))
+        moving = tuple(n for v, n in rank if v > 1e-6 * top and n != GROUND)
         out.append(Mechanism(tuple(names), moving))
     return tuple(out)

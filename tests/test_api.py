@@ -169,3 +169,12 @@ def test_readme_python_block_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
     scope: dict[str, object] = {}
     exec(compile(block.group(1), "README.md", "exec"), scope)  # noqa: S102
     assert scope["k"].shape == (6, 6)  # type: ignore[attr-defined]
+
+
+def test_mechanism_bodies_moving_alike_are_listed_by_name() -> None:
+    """The 2-PRRR's first zero-stiffness motion moves its platform, distal links and dummy
+    body by the same amount (equal to 1e-16): they are listed by name, not in an order
+    left to the last digits of the BLAS, then the proximal links, which move less."""
+    res = pinflex.modes(pinflex.load("2prrr"), n=4)
+    assert res.mechanisms[0].bodies[:4] == ("distal_1", "distal_2", "dummy_2", "platform")
+    assert set(res.mechanisms[0].bodies[4:]) == {"proximal_1", "proximal_2"}
