@@ -71,29 +71,33 @@ def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReductio
         return []
     nbs = [n_boundary(b) for b in links]
     offsets = a.layout.beam_offset
-    rows = np.concatenate([np.arange(offsets[b.name], offsets[b.name] + nb)
-                           for b, nb in zip(links, nbs, strict=True)])
-    ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)  # world axes, one product
+    starts = np.array([offsets[b.name] for b in links])
     R = np.array([b.axes if b.axes is not None else np.eye(3) for b in links])
-    ul = np.matmul(np.repeat(R, [nb // 3 for nb in nbs], axis=0), ub).reshape(-1, n)
-    out, e = [], 0
-    for b, nb in zip(links, nbs, strict=True):
-        out.append((b.name, cast(LinkReduction, b.reduction), ul[e : e + nb]))
-        e += nb
-    return out
+    nb = nbs[0]
+    if nbs.count(nb) == len(nbs):  # links with as many attachment nodes: one block
+        ub = (a.T[(starts[:, None] + np.arange(nb)).ravel()] @ shapes).reshape(
+            len(links), nb // 3, 3, n)  # world axes, one product
+        ul = np.matmul(R[:, None], ub).reshape(len(links), nb, n)
+        return [(b.name, cast(LinkReduction, b.reduction), ul[i]) for i, b in enumerate(links)]
+    rows = np.concatenate([np.arange(o, o + k) for o, k in zip(starts, nbs, strict=True)])
+    ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)
+    flat = np.matmul(np.repeat(R, [k // 3 for k in nbs], axis=0), ub).reshape(-1, n)
+    ends = np.cumsum(nbs)
+    return [(b.name, cast(LinkReduction, b.reduction), flat[e - k : e])
+            for b, k, e in zip(links, nbs, ends, strict=True)]
 
 
-def _forms(red: LinkReduction, ul: FloatArray, k: int) -> tuple[FloatArray, float]:
-    """(..., n) ``u^T E_k u`` keeping the first ``k`` modes of the link, and the cut.
+def _forms(red: LinkReduction, uls: list[FloatArray], k: int) -> tuple[FloatArray, float]:
+    """(L, n) ``u^T E_k u`` of links of this family keeping its first ``k`` modes, and the cut.
 
-    ``ul``: (..., nb, n) boundary motions of links of this family (one or a stack).
+    ``uls``: L (nb, n) boundary motions of links of this family.
     """
-    *lead, nb, n = ul.shape
-    U = np.moveaxis(ul, -2, 0).reshape(nb, -1)  # every link's motions side by side: one product
-    c = red.C[:k] @ U  # (k, ... n)
+    nb, n = uls[0].shape
+    U = np.stack(uls, axis=1).reshape(nb, -1)  # every link's motions side by side: one product
+    c = red.C[:k] @ U  # (k, L n)
     q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
-    return np.clip(q, 0.0, None).reshape(*lead, n), cut
+    return np.maximum(q, 0.0).reshape(len(uls), n), cut
 
 
 def _bound(theta: FloatArray, lin: FloatArray, quad: FloatArray) -> FloatArray:
@@ -124,7 +128,7 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         structure with no reduced link.
     """
     n = omega2.size
-    theta = np.clip(omega2, 0.0, None)
+    theta = np.maximum(omega2, 0.0)
     lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
     quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
     # Links of one family keeping the same modes (equal links of a symmetric robot) are
@@ -136,7 +140,7 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
     if not groups:
         return np.zeros(n)
     for (_, k), (red, uls) in groups.items():
-        q, cut = _forms(red, np.stack(uls), k)
+        q, cut = _forms(red, uls, k)
         qs = q.sum(axis=0)
         lin += qs
         gap = 1.0 - theta / cut
@@ -267,9 +271,16 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     leading block of the full one), assembled smaller. None if the bound or the band
     fails: :func:`solve_auto` then grows it over a larger assembly.
     """
-    ks = _whole({b.name: b for b in s.beams if family_size(b)},
-                {b.name: min(start.get(b.name, family_size(b)), family_size(b))
-                 for b in s.beams if family_size(b)})
+    ks: dict[str, int] = {}
+    whole: dict[tuple[int, int], int] = {}  # per family spectrum: equal links share it
+    for b in s.beams:
+        size = family_size(b)
+        if size:
+            w = cast(LinkReduction, b.reduction).omega2
+            k = min(start.get(b.name, size), size)
+            if (id(w), k) not in whole:
+                whole[id(w), k] = whole_clusters(w, k)
+            ks[b.name] = whole[id(w), k]
     st = evolve(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
                                for b in s.beams))
     a = assemble(st)
