@@ -108,7 +108,10 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     if m == 0:
         return Elimination(n_z, np.arange(n_z), 0, 0)
     col_scale = col_scale * (1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z)
-    Cs = scaled_rows(C, col_scale)
+    # Only the coordinates the equations involve can be slaves, and the others' columns of
+    # X are zero: the QR is made on those columns (24 of the 6-UPS's 168 z).
+    cols = np.flatnonzero(np.any(C != 0.0, axis=0))
+    Cs = scaled_rows(C[:, cols], col_scale[cols])
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
     if not np.all(np.isfinite(Cs)):
@@ -117,17 +120,19 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     R, perm = _pivoted_qr(Cs)
     d = np.abs(np.diag(R))
     rank = numerical_rank(d, what="closure elimination")
-    slaves = perm[:rank]
-    masters_perm = perm[rank:]
-    X = _upper_solve(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
-    X = (col_scale[slaves][:, None] * X) / col_scale[masters_perm][None, :]
-    ax = np.abs(X)
-    X[ax < 1e-14 * max(1.0, float(ax.max(initial=0.0)))] = 0.0
-    order = np.argsort(masters_perm)
-    masters = masters_perm[order]
+    slaves = cols[perm[:rank]]
+    others = cols[perm[rank:]]  # masters the equations involve
+    Xo = _upper_solve(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
+    Xo = (col_scale[slaves][:, None] * Xo) / col_scale[others][None, :]
+    ax = np.abs(Xo)
+    Xo[ax < 1e-14 * max(1.0, float(ax.max(initial=0.0)))] = 0.0
+    is_slave = np.zeros(n_z, dtype=bool)
+    is_slave[slaves] = True
+    masters = np.flatnonzero(~is_slave)
     s_order = np.argsort(slaves)
-    return Elimination(n_z, masters, rank, m, slaves[s_order].astype(np.int64),
-                       X[s_order][:, order])
+    X = np.zeros((rank, masters.size))
+    X[:, np.searchsorted(masters, others)] = Xo[s_order]
+    return Elimination(n_z, masters, rank, m, slaves[s_order].astype(np.int64), X)
 
 
 def _pivoted_qr(A: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
