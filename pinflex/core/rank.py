@@ -51,7 +51,7 @@ def rank(values: FloatArray, reference: float | None = None, what: str = "rank")
         log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the rank "
                   "decision is fragile (a near-singular pose)", what,
                   ", ".join(f"{x:.3g}" for x in near), thr)
-    return int(np.sum(v > thr))
+    return int(np.count_nonzero(v > thr))
 
 
 def motion_scale(length: float) -> FloatArray:
@@ -68,8 +68,9 @@ def scaled_rows(C: FloatArray, col_scale: FloatArray) -> FloatArray:
             robot length for an angle [rad]).
     """
     Cs = C * col_scale[None, :]
-    big = float(np.abs(Cs).max(initial=0.0))
-    Cs = np.where(np.abs(Cs) > 1e-13 * big, Cs, 0.0)
-    norms = np.linalg.norm(Cs, axis=1)
+    mag = np.abs(Cs)
+    big = float(mag.max(initial=0.0))
+    Cs[mag <= 1e-13 * big] = 0.0
+    norms = np.sqrt(np.add.reduce(Cs * Cs, axis=1))  # np.linalg.norm's sums, without its checks
     keep = norms > 1e-10 * big
     return Cs[keep] / norms[keep, None]
