@@ -58,3 +58,24 @@ def test_slaves_are_in_z_order() -> None:
     z = np.zeros(9)
     z[e.masters], z[e.slaves] = q, e.X @ q
     np.testing.assert_allclose(C @ z, 0.0, atol=1e-12)
+
+
+def test_null_space_of_square_systems() -> None:
+    """As many equations as unknowns (the 6-UPS's mechanism test is 18 x 18): full rank
+    gives no motion, from the singular values alone; a rank-deficient one its null space,
+    the same policy (a row that is a combination of others, scaled rows)."""
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((5, 5))
+    scale = np.ones(5)
+    assert null_space(A, scale).shape == (5, 0)
+    B = A.copy()
+    B[4] = B[0] + 2.0 * B[1]  # rank 4
+    N = null_space(B, scale)
+    assert N.shape == (5, 1)
+    assert np.abs(B @ N).max() < 1e-12 * np.abs(B).max()
+    # rows dependent only to within the rank tolerance count as dependent
+    C = B.copy()
+    C[4] += 0.1 * RANK_TOL * np.abs(C[4]).max() * rng.standard_normal(5)
+    assert null_space(C, scale).shape == (5, 1)
+    # and the eliminations agree: 4 independent closure equations of 5
+    assert eliminate(B, scale).rank == 4

@@ -182,6 +182,16 @@ def null_space(C: FloatArray, col_scale: FloatArray, what: str = "null space") -
     Cs = scaled_rows(C, col_scale)
     if Cs.shape[0] == 0:
         return np.eye(n)
+    r = None
+    if Cs.shape[0] >= n:
+        # As many equations as unknowns: usually full rank (no mechanism); the singular
+        # values tell, at half the cost of the vectors (25 against 51 us for the 6-UPS's
+        # 18 x 18).
+        values = np.linalg.svd(Cs, compute_uv=False).astype(np.float64, copy=False)
+        r = numerical_rank(values, what=what)
+        if r == n:
+            return np.zeros((n, 0))
     _, s, vt = np.linalg.svd(Cs, full_matrices=True)
-    r = numerical_rank(s, what=what)
+    if r is None:
+        r = numerical_rank(s, what=what)
     return vt[r:].T * col_scale[:, None]
