@@ -46,6 +46,9 @@ def test_bounded_cache_evicts_least_recent() -> None:
     assert c["a"] == 1  # a is now the most recent
     c["c"] = 3
     assert list(c) == ["a", "c"]
+    assert c.get("a") == 1 and c.get("b", -1) == -1  # get marks it recent too
+    c["d"] = 4
+    assert list(c) == ["a", "d"]
 
 
 def test_same_call_same_numbers_whatever_ran_before() -> None:
