@@ -9,6 +9,7 @@ import pytest
 
 from pinflex.core.elimination import eliminate, null_space
 from pinflex.core.rank import RANK_TOL, motion_scale, rank
+from pinflex.errors import ModelError
 
 
 def test_rank_counts_above_the_tolerance() -> None:
@@ -79,3 +80,13 @@ def test_null_space_of_square_systems() -> None:
     assert null_space(C, scale).shape == (5, 1)
     # and the eliminations agree: 4 independent closure equations of 5
     assert eliminate(B, scale).rank == 4
+
+
+def test_equations_not_finite_are_refused() -> None:
+    """A NaN in the closure equations (a NaN in the geometry) is an error, never a row
+    silently dropped as empty by the scaling (which compares against a NaN maximum)."""
+    C = np.array([[1.0, 0.0, -1.0], [0.0, np.nan, 0.0]])
+    with pytest.raises(ModelError, match="not finite"):
+        eliminate(C, np.ones(3))
+    with pytest.raises(ModelError, match="not finite"):
+        eliminate(np.full((1, 3), np.nan), np.ones(3))

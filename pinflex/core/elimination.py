@@ -107,6 +107,9 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     m = C.shape[0]
     if m == 0:
         return Elimination(n_z, np.arange(n_z), 0, 0)
+    if not np.all(np.isfinite(C)):  # before scaling: a NaN would drop its row unseen
+        raise ModelError("the loop-closure equations are not finite (a NaN or inf in the "
+                         "geometry)")
     col_scale = col_scale * (1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z)
     # Only the coordinates the equations involve can be slaves, and the others' columns of
     # X are zero: the QR is made on those columns (24 of the 6-UPS's 168 z).
@@ -114,9 +117,6 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     Cs = scaled_rows(C[:, cols], col_scale[cols])
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
-    if not np.all(np.isfinite(Cs)):
-        raise ModelError("the loop-closure equations are not finite (a NaN or inf in the "
-                         "geometry)")
     R, perm = _pivoted_qr(Cs)
     d = np.abs(np.diag(R))
     rank = numerical_rank(d, what="closure elimination")
