@@ -90,3 +90,5 @@ def test_equations_not_finite_are_refused() -> None:
         eliminate(C, np.ones(3))
     with pytest.raises(ModelError, match="not finite"):
         eliminate(np.full((1, 3), np.nan), np.ones(3))
+    with pytest.raises(ModelError, match="mechanism rank test: the equations are not finite"):
+        null_space(C, np.ones(3), what="mechanism rank test")

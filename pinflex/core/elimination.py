@@ -102,6 +102,9 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
 
     Returns:
         The :class:`Elimination`; with no (independent) equation ``T`` is the identity.
+
+    Raises:
+        ModelError: equations that are not finite.
     """
     n_z = C.shape[1]
     m = C.shape[0]
@@ -173,12 +176,18 @@ def null_space(C: FloatArray, col_scale: FloatArray, what: str = "null space") -
 
     Returns:
         (n, r) basis of ``{x : C x = 0}`` in unscaled coordinates.
+
+    Raises:
+        ModelError: equations that are not finite (naming ``what``).
     """
     n = C.shape[1]
     if n == 0:
         return np.zeros((0, 0))
     if C.shape[0] == 0:
         return np.eye(n)
+    if not np.all(np.isfinite(C)):  # as in eliminate: never a row dropped unseen
+        raise ModelError(f"{what}: the equations are not finite (a NaN or inf in the "
+                         f"geometry)")
     Cs = scaled_rows(C, col_scale)
     if Cs.shape[0] == 0:
         return np.eye(n)
