@@ -105,21 +105,23 @@ def solve_structure(s: Structure, n: int, opts: Options,
         return a
 
     def eigen(a: Assembly, keep: NDArray[np.int64]) -> Eigen:
+        # an assembly is exactly symmetric, and so its blocks (tests/test_invariants.py)
         if keep.size == a.n:
-            return solve(a.K, a.M, n, a.mechanisms)
+            return solve(a.K, a.M, n, a.mechanisms, check_symmetric=False)
         if sp.issparse(a.K):
             Ks, Ms = a.K[keep][:, keep], a.M[keep][:, keep]
         else:
             ix = np.ix_(keep, keep)
             Ks, Ms = dense(a.K)[ix], dense(a.M)[ix]
-        return solve(Ks, Ms, n, a.mechanisms[keep])
+        return solve(Ks, Ms, n, a.mechanisms[keep], check_symmetric=False)
 
     continuous = any(b.kind == "continuous" for b in s.beams)
     if opts.reduction == AUTO and not continuous and any(b.reduction is not None
                                                          for b in s.beams):
         return solve_auto(s, asm, eigen, opts.tolerance, start=sizing)
     a = asm(s)
-    eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms)
+    eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms,
+                                                          check_symmetric=False)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
 
 

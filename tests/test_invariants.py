@@ -129,3 +129,24 @@ def test_gepetto_5bar_marker_spheres_spin_as_one_mechanism():
     v = a.mechanisms[:, 0]
     assert np.linalg.norm(a.K @ v) <= 1e-8 * abs(a.K).max() * np.linalg.norm(v)
     assert v @ (a.M @ v) > 0  # and it carries mass (the spheres spin)
+
+
+@pytest.mark.parametrize("options", [{}, {"reduce": 2}, {"formulation": "condensed"},
+                                     {"reduce": False}], ids=["auto", "reduce2", "condensed",
+                                                              "full"])
+def test_assembled_matrices_are_exactly_symmetric(options):
+    """What lets the pipeline's eigensolves skip the symmetry check (check_symmetric=False):
+    every bundled robot's K and M equal their transposes bit for bit, with the automatic
+    reduction, reduce=2, the condensed formulation and the full mesh, and the solve gives
+    the same numbers either way."""
+    from pinflex.core.solvers.modal import solve
+    from pinflex.robot.bundled import bundled_robots
+
+    for name in bundled_robots():
+        a = pinflex.modes(pinflex.load(name), n=4, **options).assembly
+        K, M = dense(a.K), dense(a.M)
+        assert np.array_equal(K, K.T) and np.array_equal(M, M.T), name
+        checked = solve(a.K, a.M, 4, a.mechanisms)
+        trusted = solve(a.K, a.M, 4, a.mechanisms, check_symmetric=False)
+        assert np.array_equal(checked.omega2, trusted.omega2), name
+        assert np.array_equal(checked.shapes, trusted.shapes), name

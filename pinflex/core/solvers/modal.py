@@ -55,6 +55,8 @@ def solve(
     n: int,
     mechanisms: FloatArray | None = None,
     dense_max: int = DENSE_MAX,
+    *,
+    check_symmetric: bool = True,
 ) -> Eigen:
     """Lowest ``n`` elastic eigenpairs.
 
@@ -64,6 +66,11 @@ def solve(
         n: number of elastic modes wanted (fewer are returned if the model has fewer).
         mechanisms: (N, r) basis of the null space of ``K`` (zero-stiffness motions).
         dense_max: largest N solved with dense LAPACK.
+        check_symmetric: on the dense path, compare ``K`` and ``M`` with their transposes
+            and solve with ``(A + A^T) / 2`` where they differ (LAPACK reads one triangle).
+            False for matrices exactly symmetric by construction, as
+            :func:`pinflex.core.assembly.assemble` makes them (two comparisons less a
+            pose: 28 us on the 6-UPS's 150 rows).
 
     Both paths remove the known mechanisms by projection (the dense one exactly, the
     sparse one from its Krylov subspace) and motions with neither stiffness nor mass.
@@ -81,7 +88,9 @@ def solve(
         Md = cast(sp.spmatrix, M).toarray() if sp.issparse(M) else np.asarray(M)
         sc = _scaling(Kd, Md)
         S = np.multiply.outer(sc, sc)  # exactly symmetric: K and M stay as symmetric
-        Kd, Md = _symmetric(Kd * S), _symmetric(Md * S)
+        Kd, Md = Kd * S, Md * S  # exactly as symmetric as K and M: S is
+        if check_symmetric:
+            Kd, Md = _symmetric(Kd), _symmetric(Md)
         mech = mech / sc[:, None]
         basis = None
         if r:
@@ -107,7 +116,7 @@ def solve(
         # take it out, so this model is solved by the dense path; said so, not silent.
         log.warning("a part with no mass can move freely (%d mass-less mechanism(s)): "
                     "removed, and the %d-DOF model solved dense", massless.shape[1], N_dof)
-        return solve(K, M, n, mechanisms, dense_max=N_dof)
+        return solve(K, M, n, mechanisms, dense_max=N_dof, check_symmetric=check_symmetric)
     w, V = _sparse(K, M, n + r)
     if r:
         w, V = _deflate(K, M, V, mech, n)
