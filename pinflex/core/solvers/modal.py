@@ -70,7 +70,7 @@ def solve(
             and solve with ``(A + A^T) / 2`` where they differ (LAPACK reads one triangle).
             False for matrices exactly symmetric by construction, as
             :func:`pinflex.core.assembly.assemble` makes them (two comparisons less a
-            pose: 28 us on the 6-UPS's 150 rows).
+            pose: 1105 against 1138 us a solve of the 6-UPS's 150 rows).
 
     Both paths remove the known mechanisms by projection (the dense one exactly, the
     sparse one from its Krylov subspace) and motions with neither stiffness nor mass.
