@@ -20,7 +20,6 @@ from scipy.linalg.lapack import dgeqp3, dtrtrs
 
 from pinflex.core.rank import rank as numerical_rank
 from pinflex.core.rank import scaled_rows
-from pinflex.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 
@@ -104,20 +103,17 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
         The :class:`Elimination`; with no (independent) equation ``T`` is the identity.
 
     Raises:
-        ModelError: equations that are not finite.
+        ModelError: equations that are not finite (:func:`~pinflex.core.rank.scaled_rows`).
     """
     n_z = C.shape[1]
     m = C.shape[0]
     if m == 0:
         return Elimination(n_z, np.arange(n_z), 0, 0)
-    if not np.all(np.isfinite(C)):  # before scaling: a NaN would drop its row unseen
-        raise ModelError("the loop-closure equations are not finite (a NaN or inf in the "
-                         "geometry)")
     col_scale = col_scale * (1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z)
     # Only the coordinates the equations involve can be slaves, and the others' columns of
     # X are zero: the QR is made on those columns (24 of the 6-UPS's 168 z).
     cols = np.flatnonzero(np.any(C != 0.0, axis=0))
-    Cs = scaled_rows(C[:, cols], col_scale[cols])
+    Cs = scaled_rows(C[:, cols], col_scale[cols], what="closure elimination")
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
     R, perm = _pivoted_qr(Cs)
@@ -178,17 +174,15 @@ def null_space(C: FloatArray, col_scale: FloatArray, what: str = "null space") -
         (n, r) basis of ``{x : C x = 0}`` in unscaled coordinates.
 
     Raises:
-        ModelError: equations that are not finite (naming ``what``).
+        ModelError: equations that are not finite, naming ``what``
+            (:func:`~pinflex.core.rank.scaled_rows`).
     """
     n = C.shape[1]
     if n == 0:
         return np.zeros((0, 0))
     if C.shape[0] == 0:
         return np.eye(n)
-    if not np.all(np.isfinite(C)):  # as in eliminate: never a row dropped unseen
-        raise ModelError(f"{what}: the equations are not finite (a NaN or inf in the "
-                         f"geometry)")
-    Cs = scaled_rows(C, col_scale)
+    Cs = scaled_rows(C, col_scale, what)
     if Cs.shape[0] == 0:
         return np.eye(n)
     r = None

@@ -19,6 +19,8 @@ import logging
 import numpy as np
 from numpy.typing import NDArray
 
+from pinflex.errors import ModelError
+
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
@@ -59,14 +61,23 @@ def motion_scale(length: float) -> FloatArray:
     return np.array([1.0, 1.0, 1.0, length, length, length])
 
 
-def scaled_rows(C: FloatArray, col_scale: FloatArray) -> FloatArray:
+def scaled_rows(C: FloatArray, col_scale: FloatArray, what: str = "rank") -> FloatArray:
     """Scale columns, clear round-off entries, drop empty rows, normalise the others.
 
     Args:
         C: (m, n) equations.
         col_scale: (n,) characteristic size of each coordinate (1 for a length [m], a
             robot length for an angle [rad]).
+        what: what the equations are for, in the error.
+
+    Raises:
+        ModelError: equations that are not finite. Refused first: the clearing compares
+            with the largest entry, and against a NaN every comparison is false, so a
+            row with a NaN would be dropped as empty, unseen.
     """
+    if not np.all(np.isfinite(C)):
+        raise ModelError(f"{what}: the equations are not finite (a NaN or inf in the "
+                         f"geometry)")
     Cs = C * col_scale[None, :]
     mag = np.abs(Cs)
     big = float(mag.max(initial=0.0))
