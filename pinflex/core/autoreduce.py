@@ -271,16 +271,9 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     leading block of the full one), assembled smaller. None if the bound or the band
     fails: :func:`solve_auto` then grows it over a larger assembly.
     """
-    ks: dict[str, int] = {}
-    whole: dict[tuple[int, int], int] = {}  # per family spectrum: equal links share it
-    for b in s.beams:
-        size = family_size(b)
-        if size:
-            w = cast(LinkReduction, b.reduction).omega2
-            k = min(start.get(b.name, size), size)
-            if (id(w), k) not in whole:
-                whole[id(w), k] = whole_clusters(w, k)
-            ks[b.name] = whole[id(w), k]
+    sized = {b.name: b for b in s.beams if family_size(b)}
+    ks = _whole(sized, {name: min(start.get(name, family_size(b)), family_size(b))
+                        for name, b in sized.items()})
     st = evolve(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
                                for b in s.beams))
     a = assemble(st)
@@ -364,9 +357,18 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
 
 
 def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:
-    """``ks`` with no repeated fixed-interface eigenvalue split (:func:`whole_clusters`)."""
-    return {name: whole_clusters(cast(LinkReduction, beams[name].reduction).omega2, k)
-            for name, k in ks.items()}
+    """``ks`` with no repeated fixed-interface eigenvalue split (:func:`whole_clusters`).
+
+    Found once per spectrum and count: equal links share their family's spectrum.
+    """
+    found: dict[tuple[int, int], int] = {}
+    out = {}
+    for name, k in ks.items():
+        w = cast(LinkReduction, beams[name].reduction).omega2
+        if (id(w), k) not in found:
+            found[id(w), k] = whole_clusters(w, k)
+        out[name] = found[id(w), k]
+    return out
 
 
 def _band_kept(s: Structure, omega2: FloatArray, ks: dict[str, int]) -> bool:
