@@ -88,7 +88,7 @@ def solve(
         Md = cast(sp.spmatrix, M).toarray() if sp.issparse(M) else np.asarray(M)
         sc = _scaling(Kd, Md)
         S = np.multiply.outer(sc, sc)  # exactly symmetric: K and M stay as symmetric
-        Kd, Md = Kd * S, Md * S  # exactly as symmetric as K and M: S is
+        Kd, Md = Kd * S, Md * S
         if check_symmetric:
             Kd, Md = _symmetric(Kd), _symmetric(Md)
         mech = mech / sc[:, None]
