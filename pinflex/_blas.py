@@ -17,22 +17,25 @@ try:
 except ImportError:  # pragma: no cover - threadpoolctl is a dependency
     ThreadpoolController = None
 
-_controller: Any = None
+_libs: list[Any] | None = None
+"""threadpoolctl's controllers of the BLAS libraries loaded when first asked (what
+``ThreadpoolController().select(user_api="blas")`` finds; it looks once, and so does this)."""
 
 
 @contextmanager
 def one_blas_thread(enabled: bool = True) -> Iterator[None]:
     """Context in which BLAS uses one thread (no-op when ``enabled`` is False)."""
-    global _controller
+    global _libs
     if not enabled or ThreadpoolController is None:
         with nullcontext():
             yield
         return
-    if _controller is None:
-        _controller = ThreadpoolController()
+    if _libs is None:
+        _libs = list(ThreadpoolController().select(user_api="blas").lib_controllers)
     # threadpoolctl's own ``limit`` re-reads every library's state: 24 us a call against
-    # 10 us for asking and setting the BLAS libraries directly (measured on 2 OpenBLAS)
-    libs = [(c, c.get_num_threads()) for c in _controller.select(user_api="blas").lib_controllers]
+    # 10 us for asking and setting the BLAS libraries directly (measured on 2 OpenBLAS),
+    # of which selecting them again was 7 us
+    libs = [(c, c.get_num_threads()) for c in _libs]
     for c, threads in libs:
         if threads != 1:
             c.set_num_threads(1)

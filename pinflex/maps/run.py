@@ -19,6 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from pinflex._blas import one_blas_thread
 from pinflex.errors import ConfigError, MissingExtraError, PinflexError
 from pinflex.maps.job import Evaluator, Job, Outcome
 
@@ -38,14 +39,16 @@ def _worker_init(job: Job) -> None:
 
 def _pool_chunk(chunk: Sequence[int]) -> list[Outcome]:
     ev = next(iter(_WORKERS.values()))
-    return [ev(i) for i in chunk]
+    with one_blas_thread():  # once a chunk (each pose's analysis then finds it set)
+        return [ev(i) for i in chunk]
 
 
 def _dask_chunk(job: Job, chunk: Sequence[int]) -> list[Outcome]:
     ev = _WORKERS.get(job.key)
     if ev is None:
         ev = _WORKERS[job.key] = Evaluator(job)
-    return [ev(i) for i in chunk]
+    with one_blas_thread():
+        return [ev(i) for i in chunk]
 
 
 # ----------------------------------------------------------------------------- executors
@@ -57,8 +60,10 @@ def _chunks(todo: Sequence[int], size: int) -> list[list[int]]:
 
 def _run_inprocess(job: Job, todo: Sequence[int], ev: Evaluator | None) -> Iterator[Outcome]:
     ev = ev or Evaluator(job)
-    for i in todo:
-        yield ev(i)
+    # BLAS held to one thread for the whole map, not set and reset at each pose (8 us)
+    with one_blas_thread():
+        for i in todo:
+            yield ev(i)
 
 
 @contextlib.contextmanager
