@@ -270,6 +270,33 @@ def test_mac_matrix() -> None:
     assert mac_matrix(np.zeros((3, 1)), a).max() == 0
 
 
+
+def test_tracker_mac_is_the_mean_mac_over_its_neighbours() -> None:
+    # The tracker keeps unit shapes and takes the MAC as one product: the same numbers
+    # as mac_matrix (the definition) against the neighbours' shapes in their track order,
+    # averaged; a zero shape has MAC 0, and a memory saved and restored goes on the same.
+    rng = np.random.default_rng(2)
+    base = np.linalg.qr(rng.normal(size=(30, 4)))[0]
+    shapes = [(base + 0.2 * rng.normal(size=base.shape))[:, rng.permutation(4)]
+              * rng.uniform(0.1, 10.0, 4) for _ in range(6)]
+    shapes[4][:, 3] = 0.0
+    tr = ModeTracker((2, 3), 4)
+    tracked = {}
+    for k in range(6):
+        m = tr.update(k, shapes[k])
+        i, j = divmod(k, 3)
+        refs = [tracked[n] for n, ok in ((k - 3, i > 0), (k - 1, j > 0)) if ok]
+        if refs:
+            M = np.mean([mac_matrix(r, shapes[k]) for r in refs], axis=0)
+            assert m.mac_min == pytest.approx(M[np.arange(4), m.order].min(), abs=1e-14)
+        tracked[k] = shapes[k][:, m.order]
+    again = ModeTracker((2, 3), 4)
+    again.restore(tr.state())
+    nxt = base[:, ::-1] * 3.0
+    a, b = again.update(5, nxt), tr.update(5, nxt)
+    np.testing.assert_array_equal(a.order, b.order)
+    assert a.mac_min == pytest.approx(b.mac_min, abs=1e-14)
+
 # ----------------------------------------------------------------------------- parallel
 
 

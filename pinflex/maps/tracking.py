@@ -9,7 +9,9 @@ averaged and the assignment of modes to tracks maximising the total MAC is taken
 (Hungarian algorithm, :func:`scipy.optimize.linear_sum_assignment`).
 
 MAC(a, b) = (a . b)^2 / ((a . a)(b . b)), on the raw displacement vectors of
-:meth:`pinflex.results.ModalResult.raw`, whose layout is the same at every pose.
+:meth:`pinflex.results.ModalResult.raw`, whose layout is the same at every pose. The tracker
+keeps each pose's shapes scaled to unit length, so the MAC against all its neighbours is
+one product, ``(A^T b)^2``.
 """
 
 from __future__ import annotations
@@ -43,6 +45,12 @@ def mac_matrix(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.asarray(m, dtype=float)
 
 
+def _unit_columns(a: FloatArray) -> FloatArray:
+    """(m, n) the columns of ``a`` scaled to unit length; a zero column stays zero."""
+    norm = np.sqrt(np.einsum("ij,ij->j", a, a))
+    return a / np.where(norm > 0.0, norm, 1.0)
+
+
 @dataclass(frozen=True)
 class Match:
     """The tracking of one pose.
@@ -74,7 +82,8 @@ class ModeTracker:
         strides = np.cumprod((1,) + self.shape[:0:-1])[::-1]
         self._strides = tuple(int(s) for s in strides)
         self._keep = max(self._strides) if self._strides else 1
-        self._buf: dict[int, FloatArray] = {}
+        # per pose: its shapes as unit columns (ascending frequency) and its track order
+        self._buf: dict[int, tuple[FloatArray, IntArray]] = {}
         self._last: int | None = None
 
     def update(self, flat: int, shapes: FloatArray) -> Match:
@@ -88,30 +97,41 @@ class ModeTracker:
             The :class:`Match`.
 
         """
-        idx = np.unravel_index(flat, self.shape)
-        refs = [self._buf[flat - s] for a, s in enumerate(self._strides)
-                if idx[a] > 0 and (flat - s) in self._buf]
-        if not refs and self._last is not None and self._last in self._buf:
-            refs = [self._buf[self._last]]
+        buf = self._buf
+        refs = []
+        rest = flat
+        for s in self._strides:  # the neighbour one step back along each axis
+            i, rest = divmod(rest, s)
+            if i > 0 and flat - s in buf:
+                refs.append(buf[flat - s])
+        if not refs and self._last is not None and self._last in buf:
+            refs = [buf[self._last]]
         k = shapes.shape[1]
+        unit = _unit_columns(shapes)
         if not refs:
             order = np.arange(k)
             mac_min = float("nan")
         else:
-            M = np.mean([mac_matrix(r, shapes) for r in refs], axis=0)
+            # MAC against a neighbour's tracks: its unit shapes' products, rows in track order
+            u, o = refs[0]
+            M = (u.T @ unit)[o] ** 2
+            for u, o in refs[1:]:
+                M += (u.T @ unit)[o] ** 2
+            if len(refs) > 1:
+                M /= len(refs)
             rows, cols = linear_sum_assignment(M, maximize=True)
             order = cols[np.argsort(rows)]
-            mac_min = float(np.min(M[np.arange(k), order]))
-        self._buf[flat] = np.ascontiguousarray(shapes[:, order])
+            mac_min = float(M[rows, cols].min())
+        buf[flat] = (unit, order)
         self._last = flat
-        for key in [key for key in self._buf if key < flat - self._keep]:
-            del self._buf[key]
+        for key in [key for key in buf if key < flat - self._keep]:
+            del buf[key]
         return Match(order.astype(np.int64), mac_min)
 
     def state(self) -> dict[str, NDArray[np.generic]]:
         """Return the tracker's memory as arrays (to save next to a map file and resume)."""
         keys = sorted(self._buf)
-        shapes = (np.stack([self._buf[k] for k in keys]) if keys
+        shapes = (np.stack([u[:, o] for u, o in (self._buf[k] for k in keys)]) if keys
                   else np.zeros((0, 0, self.n)))
         return {"track_index": np.array(keys, dtype=np.int64), "track_shapes": shapes,
                 "track_last": np.array(-1 if self._last is None else self._last)}
@@ -120,6 +140,8 @@ class ModeTracker:
         """Reload a memory saved by :meth:`state`."""
         keys = np.asarray(state["track_index"], dtype=np.int64)
         shapes = np.asarray(state["track_shapes"], dtype=float)
-        self._buf = {int(k): shapes[i] for i, k in enumerate(keys)}
+        # saved in track order, as unit columns (a memory saved before they were: scaled here)
+        self._buf = {int(k): (_unit_columns(shapes[i]), np.arange(shapes.shape[2]))
+                     for i, k in enumerate(keys)}
         last = int(np.asarray(state["track_last"]))
         self._last = None if last < 0 else last
