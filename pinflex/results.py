@@ -189,8 +189,8 @@ class ModalResult:
             mode: mode number, 1-based.
         """
         x = self.raw(mode)
-        drop = self._internal_rows()
-        return np.delete(x, drop) if drop.size else x
+        rows = self.assembly.layout.node_rows
+        return x[rows] if rows.size < x.size else x
 
     def raw_node_shapes(self, n: int | None = None) -> FloatArray:
         """(n_nodes_raw, n) :meth:`raw_nodes` of the first ``n`` modes, one column each.
@@ -202,16 +202,8 @@ class ModalResult:
         """
         k = self.frequencies_hz.size if n is None else max(0, min(n, self.frequencies_hz.size))
         X = np.asarray(self.assembly.T @ self.shapes[:, :k])
-        drop = self._internal_rows()
-        return np.delete(X, drop, axis=0) if drop.size else X
-
-    def _internal_rows(self) -> NDArray[np.intp]:
-        """Raw rows of the reduced links' internal (modal) coordinates."""
-        lay = self.assembly.layout
-        drop = [np.arange(lay.beam_offset[b.name] + 6 * b.nodes.shape[0],
-                          lay.beam_offset[b.name] + b.size)
-                for b in self.assembly.structure.beams if b.n_internal]
-        return np.concatenate(drop) if drop else np.zeros(0, dtype=np.intp)
+        rows = self.assembly.layout.node_rows
+        return X[rows] if rows.size < X.shape[0] else X
 
     def _col(self, mode: int) -> int:
         n = self.frequencies_hz.size
