@@ -222,6 +222,10 @@ def _modes(
     return res, a
 
 
+_UNSIZED = object()
+"""What :func:`reduction_sizing` finds in a robot's cache before its first sizing."""
+
+
 def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure | None = None
             ) -> Mapping[str, int] | None:
     """Modes per reduced link for the first trial of the automatic reduction (cached).
@@ -240,8 +244,9 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
         reference: the structure at the reference pose, if the caller has it.
     """
     key = ("auto sizing", opts, n)
-    if key in robot.cache:
-        return cast("Mapping[str, int] | None", robot.cache[key])
+    found = robot.cache.get(key, _UNSIZED)  # one lookup (None is a sizing: every mode)
+    if found is not _UNSIZED:
+        return cast("Mapping[str, int] | None", found)
     s = reference
     if s is None:
         try:
