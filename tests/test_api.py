@@ -138,6 +138,24 @@ def test_raw_node_shapes_are_the_raw_nodes_of_each_mode() -> None:
     assert res.raw_node_shapes().shape[1] == 6 and res.raw_node_shapes(99).shape[1] == 6
 
 
+def test_layout_node_rows_leave_out_the_modal_coordinates_only() -> None:
+    """Layout.node_rows (the rows raw_nodes keeps): every raw row but the reduced links'
+    internal ones, which sit after each link's 6 rows per node; all rows for a full mesh."""
+    robot = pinflex.load("fivebar")
+    a = pinflex.modes(robot, n=6).assembly
+    lay = a.layout
+    internal = sum(b.n_internal for b in a.structure.beams)
+    assert internal > 0
+    assert lay.node_rows.size == lay.n_raw - internal
+    for b in a.structure.beams:
+        o = lay.beam_offset[b.name]
+        assert lay.beam_size[b.name] == b.size
+        assert np.isin(np.arange(o, o + 6 * b.nodes.shape[0]), lay.node_rows).all()
+        assert not np.isin(np.arange(o + 6 * b.nodes.shape[0], o + b.size), lay.node_rows).any()
+    full = pinflex.modes(robot, n=6, reduce=False).assembly.layout
+    np.testing.assert_array_equal(full.node_rows, np.arange(full.n_raw))
+
+
 def test_wheel_carries_robots(tmp_path: Path) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],

@@ -64,4 +64,6 @@ class Layout:
         keep = np.ones(self.n_raw, dtype=bool)
         for b, off in self.beam_offset.items():
             keep[off + 6 * self.beam_nodes[b] : off + self.beam_size[b]] = False
-        return np.flatnonzero(keep)
+        rows = np.flatnonzero(keep)
+        rows.flags.writeable = False  # shared by every result of the plan
+        return rows
