@@ -234,18 +234,24 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     _lapack_ok(info, "syevr")
     V, info = trtrs(L, Y[:, :m], lower=1, trans=1)
     _lapack_ok(info, "trtrs")
-    return _pairs(w[:m], V, M, s)
+    return _pairs(w[:m], V, s)
 
 
-def _pairs(mu: FloatArray, V: FloatArray, M: FloatArray, s: float
-           ) -> tuple[FloatArray, FloatArray]:
-    """``omega^2`` ascending and mass-normalised shapes from the largest ``mu`` (ascending)."""
+def _pairs(mu: FloatArray, V: FloatArray, s: float) -> tuple[FloatArray, FloatArray]:
+    """``omega^2`` ascending and mass-normalised shapes from the largest ``mu`` (ascending).
+
+    ``V = L^-T Y``, ``Y`` the orthonormal eigenvectors of ``C = L^-1 M L^-T``, so
+    ``V^T M V = Y^T C Y = diag(mu)``: each shape's mass norm is ``sqrt(mu)``, known
+    without a product by ``M`` (on the 6-UPS's 150 rows that product was 1.1 % of a
+    pose's instructions: 21.57 against 21.33 M, callgrind). To round-off: on the bundled
+    robots (8 modes, four option sets) the diagonal of ``V^T M V`` is 1 within 2.7e-13
+    (1.6e-15 when computed), as close as its off-diagonal is to 0 either way (1.2e-13;
+    tests/test_invariants.py).
+    """
     mu, V = mu[::-1], V[:, ::-1]
     keep = mu > 1e-14 * max(float(mu.max()), 1e-300)
-    w = 1.0 / mu[keep] - s
-    V = V[:, keep]
-    V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))
-    return w, V
+    mu = mu[keep]
+    return 1.0 / mu - s, V[:, keep] / np.sqrt(mu)
 
 
 MODAL_BLOCK_MIN = 8
@@ -295,7 +301,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: tuple[Any, ...]
     V = np.empty((N, m))
     V[b] = Xb
     V[i] = Y[nb:, :m] * r[:, None]
-    return _pairs(w[:m], V, M, 0.0)
+    return _pairs(w[:m], V, 0.0)
 
 
 def _lapack_ok(info: int, what: str) -> None:
