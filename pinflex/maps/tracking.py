@@ -10,8 +10,8 @@ averaged and the assignment of modes to tracks maximising the total MAC is taken
 
 MAC(a, b) = (a . b)^2 / ((a . a)(b . b)), on the raw displacement vectors of
 :meth:`pinflex.results.ModalResult.raw`, whose layout is the same at every pose. The tracker
-keeps each pose's shapes scaled to unit length, so the MAC against all its neighbours is
-one product, ``(A^T b)^2``.
+keeps each pose's shapes scaled to unit length, so the MAC against a neighbour is one
+product, ``(U^T u)^2`` (the same numbers as :func:`mac_matrix` to round-off).
 """
 
 from __future__ import annotations
