@@ -188,9 +188,7 @@ class ModalResult:
         Args:
             mode: mode number, 1-based.
         """
-        x = self.raw(mode)
-        rows = self.assembly.layout.node_rows
-        return x[rows] if rows.size < x.size else x
+        return self._nodes(self.raw(mode))
 
     def raw_node_shapes(self, n: int | None = None) -> FloatArray:
         """(n_nodes_raw, n) :meth:`raw_nodes` of the first ``n`` modes, one column each.
@@ -201,7 +199,10 @@ class ModalResult:
             n: number of modes (default: all; more than there are gives all).
         """
         k = self.frequencies_hz.size if n is None else max(0, min(n, self.frequencies_hz.size))
-        X = np.asarray(self.assembly.T @ self.shapes[:, :k])
+        return self._nodes(np.asarray(self.assembly.T @ self.shapes[:, :k]))
+
+    def _nodes(self, X: FloatArray) -> FloatArray:
+        """The rows of raw ``X`` (n_raw, ...) without the reduced links' internal ones."""
         rows = self.assembly.layout.node_rows
         return X[rows] if rows.size < X.shape[0] else X
 

@@ -38,11 +38,9 @@ class BoundedCache(OrderedDict[Any, Any]):
         time (the 6-UPS's assembly plan key: 12 against 8 us).
         """
         try:
-            value = super().__getitem__(key)
+            return self[key]
         except KeyError:
             return default
-        self.move_to_end(key)
-        return value
 
     def __setitem__(self, key: Any, value: Any) -> None:
         super().__setitem__(key, value)

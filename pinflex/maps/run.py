@@ -37,18 +37,20 @@ def _worker_init(job: Job) -> None:
     _WORKERS[job.key] = Evaluator(job)
 
 
-def _pool_chunk(chunk: Sequence[int]) -> list[Outcome]:
-    ev = next(iter(_WORKERS.values()))
+def _evaluate(ev: Evaluator, chunk: Sequence[int]) -> list[Outcome]:
     with one_blas_thread():  # once a chunk (each pose's analysis then finds it set)
         return [ev(i) for i in chunk]
+
+
+def _pool_chunk(chunk: Sequence[int]) -> list[Outcome]:
+    return _evaluate(next(iter(_WORKERS.values())), chunk)
 
 
 def _dask_chunk(job: Job, chunk: Sequence[int]) -> list[Outcome]:
     ev = _WORKERS.get(job.key)
     if ev is None:
         ev = _WORKERS[job.key] = Evaluator(job)
-    with one_blas_thread():
-        return [ev(i) for i in chunk]
+    return _evaluate(ev, chunk)
 
 
 # ----------------------------------------------------------------------------- executors
