@@ -76,10 +76,44 @@ def test_modal_block_path_is_the_general_one() -> None:
     K[nb:, nb:] = np.diag(rng.uniform(50.0, 500.0, ni))
     p = rng.permutation(nb + ni)
     K, M = K[np.ix_(p, p)], M[np.ix_(p, p)]
-    assert modal._modal_block(K, M, 6, sla.get_lapack_funcs(
-        ("potrf", "sygst", "syevr", "trtrs"), (K, M))) is not None  # the path is taken
+    assert modal._modal_block(K, M, 6, modal._lapack(K, M)) is not None  # the path is taken
     eig = solve(K, M, 6)
     w = sla.eigh(K, M, subset_by_index=[0, 5], eigvals_only=True)
     np.testing.assert_allclose(eig.omega2, w, rtol=1e-12)
     np.testing.assert_allclose(K @ eig.shapes, M @ eig.shapes * eig.omega2, atol=1e-9)
     np.testing.assert_allclose(eig.shapes.T @ M @ eig.shapes, np.eye(6), atol=1e-12)
+
+
+@pytest.mark.parametrize("case", ["dense", "splits", "repeated", "blocked"])
+def test_largest_pairs_are_syevr_s(case: str, caplog: pytest.LogCaptureFixture) -> None:
+    """The k largest pairs of a standard form (sytrd, sterf, stein, ormqr; syevr where the
+    tridiagonal splits) are LAPACK syevr's to rounding: eigenvalues within 1e-13
+    (relative to the largest), orthonormal vectors of residual below 1e-12, on a
+    matrix of distinct eigenvalues, one of two uncoupled blocks (the tridiagonal splits),
+    one with a double eigenvalue among the wanted (the tridiagonal does not split: stein
+    keeps the pair orthogonal), and one past the blocked reduction's size
+    (:data:`pinflex.core.solvers.modal.SYTRD_BLOCKED_MIN`)."""
+    import scipy.linalg as sla
+
+    from pinflex.core.solvers import modal
+
+    rng = np.random.default_rng(7)
+    N, k = (130, 10) if case == "blocked" else (40, 6)
+    if case == "repeated":
+        Q, _ = np.linalg.qr(rng.standard_normal((N, N)))
+        mu = np.sort(rng.uniform(0.0, 1.0, N))
+        mu[-2] = mu[-3]  # a double eigenvalue among the six largest
+        C = (Q * mu) @ Q.T
+        C = 0.5 * (C + C.T)
+    else:
+        A = rng.standard_normal((N, N))
+        C = A @ A.T / N
+        if case == "splits":
+            C[: N // 2, N // 2 :] = C[N // 2 :, : N // 2] = 0.0
+    with caplog.at_level(logging.DEBUG, logger="pinflex.core.solvers.modal"):
+        w, Y = modal._largest(np.tril(C), k, modal._lapack(C, C))
+    assert ("syevr" in caplog.text) == (case == "splits")  # the path taken
+    w_ref = sla.eigh(C, subset_by_index=[N - k, N - 1], eigvals_only=True)
+    np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-13 * w_ref[-1])
+    np.testing.assert_allclose(Y.T @ Y, np.eye(k), atol=1e-12)
+    assert np.abs(C @ Y - Y * w).max() <= 1e-12 * w_ref[-1]

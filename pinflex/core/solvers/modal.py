@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -203,20 +203,19 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     digits on mode 1, this one keeps them. It also accepts a singular mass.
 
     LAPACK's steps, called directly: ``K + s M = L L^T`` (potrf), the standard form
-    ``L^-1 M L^-T`` (sygst), its ``k`` largest pairs (syevr; for a subset LAPACK bisects
-    and inverse-iterates), ``v = L^-T y`` (trtrs). What ``scipy.linalg.eigh(...,
-    driver="gvx")`` does, without its wrapper: 10.8 M against 11.3 M instructions
-    (callgrind) on the 6-UPS's 150-DOF model, where the tridiagonal reduction and sygst
-    are most of it. A stiffness with a diagonal block (reduced links' modal coordinates)
-    is factored from its other rows only (:func:`_modal_block`).
+    ``L^-1 M L^-T`` (sygst), its ``k`` largest pairs (:func:`_largest`), ``v = L^-T y``
+    (trtrs). What ``scipy.linalg.eigh(..., driver="gvx")`` does, without its wrapper
+    (10.8 M against 11.3 M instructions, callgrind, on the 6-UPS's 150-DOF model) and
+    with a faster subset of eigenpairs. A stiffness with a diagonal block (reduced links'
+    modal coordinates) is factored from its other rows only (:func:`_modal_block`).
     """
     N = K.shape[0]
     k = min(k, N)
-    potrf, sygst, syevr, trtrs = sla.get_lapack_funcs(("potrf", "sygst", "syevr", "trtrs"),
-                                                      (K, M))
-    split = _modal_block(K, M, k, (potrf, sygst, syevr, trtrs))
+    lapack = _lapack(K, M)
+    split = _modal_block(K, M, k, lapack)
     if split is not None:
         return split
+    potrf, sygst, trtrs = lapack.potrf, lapack.sygst, lapack.trtrs
     s = 0.0
     for _ in range(3):
         L, info = potrf(K if s == 0.0 else K + s * M, lower=1, clean=1)
@@ -230,11 +229,90 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
         )
     C, info = sygst(M, L, itype=1, lower=1)
     _lapack_ok(info, "sygst")
-    w, Y, m, _, info = syevr(C, compute_v=1, range="I", il=N - k + 1, iu=N, lower=1)
-    _lapack_ok(info, "syevr")
-    V, info = trtrs(L, Y[:, :m], lower=1, trans=1)
+    w, Y = _largest(C, k, lapack)
+    V, info = trtrs(L, Y, lower=1, trans=1)
     _lapack_ok(info, "trtrs")
-    return _pairs(w[:m], V, s)
+    return _pairs(w, V, s)
+
+
+class _Lapack(NamedTuple):
+    """The LAPACK routines of the dense path, for the matrices' type (one lookup)."""
+
+    potrf: Any
+    sygst: Any
+    trtrs: Any
+    syevr: Any
+    sytrd: Any
+    sterf: Any
+    stein: Any
+    ormqr: Any
+
+
+def _lapack(K: FloatArray, M: FloatArray) -> _Lapack:
+    return _Lapack(*sla.get_lapack_funcs(_Lapack._fields, (K, M)))
+
+
+SYTRD_BLOCKED_MIN = 100
+"""Fewest rows for which the tridiagonal reduction is given a blocked workspace: below,
+LAPACK's unblocked form is faster, above the blocked one (one BLAS thread, this machine:
+43 against 59 us at 53 rows, 601 against 480 us at 150; even at about 100)."""
+
+_ULP = float(np.finfo(np.float64).eps)
+_SAFMIN = float(np.finfo(np.float64).tiny)
+
+
+def _largest(C: FloatArray, k: int, lapack: _Lapack) -> tuple[FloatArray, FloatArray]:
+    """The ``k`` largest eigenpairs of a symmetric ``C`` (its lower triangle is read).
+
+    What LAPACK's syevr does for a subset, with the eigenvalues found otherwise: the
+    tridiagonal form ``T = Q^T C Q`` (sytrd), then syevr bisects for each wanted eigenvalue
+    (stebz), inverse-iterates for its vector (stein) and multiplies by ``Q`` (ormtr). Here
+    all eigenvalues of ``T`` come from the root-free QR iteration (sterf), which on the
+    robots' standard forms is several times cheaper than bisecting for the wanted ones,
+    then the same stein, and ``Q`` applied by ormqr (scipy has no ormtr; ``Q``'s
+    reflectors below the subdiagonal are a QR factor's). Both find the eigenvalues to
+    ``eps ||T||`` absolutely. Measured on the user-meshed robots' standard forms (one BLAS
+    thread, best of 7, three rounds in turn): five-bar map pose (53 rows, 6 pairs) 210 ->
+    134 us, 6-UPS pose (150 rows, 10 pairs) 1347-1429 -> 986-990 us (the blocked
+    tridiagonal reduction is 120 us of that); frequencies within 2e-14 of syevr's.
+
+    stein is told that ``T`` is one block, which holds when no off-diagonal is negligible
+    by stebz's own test. Where one is (a matrix that splits, such as one with exactly
+    repeated eigenvalues or decoupled parts) or stein does not converge, syevr itself is
+    called.
+
+    Args:
+        C: (N, N) symmetric, lower triangle significant.
+        k: number of pairs, 1 <= k <= N.
+        lapack: the routines, from :func:`_lapack`.
+
+    Returns:
+        (m,) eigenvalues ascending and (N, m) orthonormal eigenvectors, m <= k.
+    """
+    N = C.shape[0]
+    if N > 1:
+        lwork = 32 * N if N >= SYTRD_BLOCKED_MIN else N
+        c, d, e, tau, info = lapack.sytrd(C, lower=1, lwork=lwork)
+        _lapack_ok(info, "sytrd")
+        if not np.any(e * e <= np.abs(d[1:] * d[:-1]) * (_ULP * _ULP) + _SAFMIN):
+            vals, info = lapack.sterf(d, e)
+            if info == 0:
+                w = vals[N - k:]
+                iblock = np.ones(N, dtype=np.int32)
+                isplit = np.zeros(N, dtype=np.int32)
+                isplit[0] = N
+                Z, info = lapack.stein(d, e, w, iblock, isplit)
+                if info == 0:
+                    Y = np.empty((N, k))
+                    Y[0] = Z[0, :k]
+                    Y[1:], _, info = lapack.ormqr("L", "N", c[1:, : N - 1], tau, Z[1:, :k],
+                                                 lwork=max(1, 64 * k))
+                    _lapack_ok(info, "ormqr")
+                    return w, Y
+        log.debug("tridiagonal of %d rows splits or stein did not converge: syevr", N)
+    w, Y, m, _, info = lapack.syevr(C, compute_v=1, range="I", il=N - k + 1, iu=N, lower=1)
+    _lapack_ok(info, "syevr")
+    return w[:m], Y[:, :m]
 
 
 def _pairs(mu: FloatArray, V: FloatArray, s: float) -> tuple[FloatArray, FloatArray]:
@@ -258,7 +336,7 @@ MODAL_BLOCK_MIN = 8
 """Fewest rows of ``K`` with a diagonal only (modal coordinates) for :func:`_modal_block`."""
 
 
-def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: tuple[Any, ...]
+def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack
                  ) -> tuple[FloatArray, FloatArray] | None:
     """:func:`_dense` for a stiffness with a diagonal block: the reduced links' modes.
 
@@ -272,7 +350,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: tuple[Any, ...]
     rounding. None where ``K`` has no such block (or is all of it) or ``K_bb`` is
     singular (then :func:`_dense` shifts).
     """
-    potrf, sygst, syevr, trtrs = lapack
+    potrf, sygst, trtrs = lapack.potrf, lapack.sygst, lapack.trtrs
     N = K.shape[0]
     d = K.diagonal()
     modal = (np.count_nonzero(K, axis=1) == 1) & (d > 0.0)
@@ -294,14 +372,13 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: tuple[Any, ...]
     C[:nb, :nb] = Cbb
     C[nb:, :nb] = (W * r).T
     C[nb:, nb:] = M.take(i, 0).take(i, 1) * np.multiply.outer(r, r)
-    w, Y, m, _, info = syevr(C, compute_v=1, range="I", il=N - k + 1, iu=N, lower=1)
-    _lapack_ok(info, "syevr")
-    Xb, info = trtrs(Lb, Y[:nb, :m], lower=1, trans=1)
+    w, Y = _largest(C, k, lapack)
+    Xb, info = trtrs(Lb, Y[:nb], lower=1, trans=1)
     _lapack_ok(info, "trtrs")
-    V = np.empty((N, m))
+    V = np.empty((N, w.size))
     V[b] = Xb
-    V[i] = Y[nb:, :m] * r[:, None]
-    return _pairs(w[:m], V, 0.0)
+    V[i] = Y[nb:] * r[:, None]
+    return _pairs(w, V, 0.0)
 
 
 def _lapack_ok(info: int, what: str) -> None:
