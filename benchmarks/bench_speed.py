@@ -103,6 +103,28 @@ def machine() -> str:
             f"pinflex {pinflex.__version__}")
 
 
+def host_speed(repeat: int) -> str:
+    """What this machine does in a pure-Python loop and in LAPACK, to compare machines.
+
+    The ratios depend on the machine, not only on the code: pinflex's per-pose work is
+    interpreted Python around small LAPACK calls, OpenSees' is compiled C++. Seen here:
+    on two machines of the same kind and library versions, OpenSees' 6-UPS solve took
+    the same 174-176 ms while pinflex's stages took 1.6-1.7 times as long on one.
+    """
+    def loop() -> None:
+        s = 0
+        for i in range(1_000_000):
+            s += i
+
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((150, 150))
+    A = A @ A.T
+    with one_blas_thread():
+        t_eig = best(lambda: [np.linalg.eigvalsh(A) for _ in range(20)], repeat) / 20
+    return (f"host: pure-Python loop {best(loop, repeat) * 1e3:.0f} ns per iteration, "
+            f"LAPACK eigvalsh of 150 rows {t_eig * 1e3:.2f} ms (one thread)")
+
+
 def poses_stewart(k: int) -> list[dict[str, float]]:
     rng = np.random.default_rng(1)
     return [{f"mot_{i}": float(v) for i, v in enumerate(rng.uniform(-0.02, 0.02, 6), 1)}
@@ -169,6 +191,7 @@ def main() -> None:
     ap.add_argument("--map-side", type=int, default=12, help="map grid points per axis")
     args = ap.parse_args()
     print("machine:", machine())
+    print(host_speed(args.repeat))
     print("(shared with other jobs while measured: best of", args.repeat, "runs)")
     tmp = Path(tempfile.mkdtemp())
     cases = (("stewart", 10, poses_stewart, lambda el: om.stewart_frequencies(N, el, 1e14)),

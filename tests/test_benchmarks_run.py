@@ -29,6 +29,8 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
     out = _run("benchmarks/bench_speed.py", "--repeat", "1", "--map-side", "2")
     for name in ("stewart", "fivebar"):
         assert f"\n{name}:" in out
+    assert re.search(r"host: pure-Python loop \d+ ns per iteration, LAPACK eigvalsh of 150 "
+                     r"rows [0-9.]+ ms", out)  # what machine the ratios are of
     # pinflex default vs converged, and its stated bound vs its own full mesh
     acc = re.findall(r"pinflex default ([0-9.e+-]+) \(stated bound vs its full mesh ([0-9.e+-]+)",
                      out)

@@ -65,10 +65,22 @@ or the bound needs them)."""
 
 def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReduction, FloatArray]]:
     """Each reduced link's boundary motion in its local axes, (nb, n) per link."""
+    links, ul = _boundary_motions(a, shapes)
+    return [(b.name, cast(LinkReduction, b.reduction), ul[i]) for i, b in enumerate(links)]
+
+
+def _boundary_motions(a: Assembly, shapes: FloatArray
+                      ) -> tuple[list[Beam], FloatArray | list[FloatArray]]:
+    """The reduced links and their boundary motions in local axes.
+
+    Returns:
+        The links, and their motions: one (L, nb, n) array when they have as many
+        attachment nodes, else a list of (nb_i, n).
+    """
     n = shapes.shape[1]
     links = [b for b in a.structure.beams if b.reduction is not None]
     if not links:
-        return []
+        return [], []
     nbs = [n_boundary(b) for b in links]
     offsets = a.layout.beam_offset
     starts = np.array([offsets[b.name] for b in links])
@@ -77,27 +89,24 @@ def _link_terms(a: Assembly, shapes: FloatArray) -> list[tuple[str, LinkReductio
     if nbs.count(nb) == len(nbs):  # links with as many attachment nodes: one block
         ub = (a.T[(starts[:, None] + np.arange(nb)).ravel()] @ shapes).reshape(
             len(links), nb // 3, 3, n)  # world axes, one product
-        ul = np.matmul(R[:, None], ub).reshape(len(links), nb, n)
-        return [(b.name, cast(LinkReduction, b.reduction), ul[i]) for i, b in enumerate(links)]
+        return links, np.matmul(R[:, None], ub).reshape(len(links), nb, n)
     rows = np.concatenate([np.arange(o, o + k) for o, k in zip(starts, nbs, strict=True)])
     ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)
     flat = np.matmul(np.repeat(R, [k // 3 for k in nbs], axis=0), ub).reshape(-1, n)
     ends = np.cumsum(nbs)
-    return [(b.name, cast(LinkReduction, b.reduction), flat[e - k : e])
-            for b, k, e in zip(links, nbs, ends, strict=True)]
+    return links, [flat[e - k : e] for k, e in zip(nbs, ends, strict=True)]
 
 
-def _forms(red: LinkReduction, uls: list[FloatArray], k: int) -> tuple[FloatArray, float]:
+def _forms(red: LinkReduction, U: FloatArray, L: int, k: int) -> tuple[FloatArray, float]:
     """(L, n) ``u^T E_k u`` of links of this family keeping its first ``k`` modes, and the cut.
 
-    ``uls``: L (nb, n) boundary motions of links of this family.
+    ``U``: (nb, L n) the boundary motions of L links of this family side by side (link
+    after link, each its n columns): one product for all.
     """
-    nb, n = uls[0].shape
-    U = np.stack(uls, axis=1).reshape(nb, -1)  # every link's motions side by side: one product
     c = red.C[:k] @ U  # (k, L n)
     q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
-    return np.maximum(q, 0.0).reshape(len(uls), n), cut
+    return np.maximum(q, 0.0).reshape(L, -1), cut
 
 
 def _bound(theta: FloatArray, lin: FloatArray, quad: FloatArray) -> FloatArray:
@@ -133,14 +142,27 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
     quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
     # Links of one family keeping the same modes (equal links of a symmetric robot) are
     # taken together: their family's G and C are the same arrays.
-    groups: dict[tuple[int, int], tuple[LinkReduction, list[FloatArray]]] = {}
-    for name, red, ul in _link_terms(a, shapes) if terms is None else terms:
+    if terms is None:
+        links, motions = _boundary_motions(a, shapes)
+        names = [b.name for b in links]
+        reds = [cast(LinkReduction, b.reduction) for b in links]
+    else:
+        names = [t[0] for t in terms]
+        reds = [t[1] for t in terms]
+        motions = [t[2] for t in terms]
+    groups: dict[tuple[int, int], tuple[LinkReduction, list[int]]] = {}
+    for i, (name, red) in enumerate(zip(names, reds, strict=True)):
         k = red.omega2.size if kept is None else kept[name]
-        groups.setdefault((id(red.G), k), (red, []))[1].append(ul)
+        groups.setdefault((id(red.G), k), (red, []))[1].append(i)
     if not groups:
         return np.zeros(n)
-    for (_, k), (red, uls) in groups.items():
-        q, cut = _forms(red, uls, k)
+    for (_, k), (red, at) in groups.items():
+        if isinstance(motions, np.ndarray):  # (L, nb, n): the group's links side by side
+            sel = motions if len(at) == motions.shape[0] else motions[at]
+            U = sel.transpose(1, 0, 2).reshape(motions.shape[1], -1)
+        else:
+            U = np.stack([motions[i] for i in at], axis=1).reshape(motions[at[0]].shape[0], -1)
+        q, cut = _forms(red, U, len(at), k)
         qs = q.sum(axis=0)
         lin += qs
         gap = 1.0 - theta / cut
@@ -274,7 +296,8 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     sized = {b.name: b for b in s.beams if family_size(b)}
     ks = _whole(sized, {name: min(start.get(name, family_size(b)), family_size(b))
                         for name, b in sized.items()})
-    st = evolve(s, beams=tuple(truncate(b, ks[b.name]) if b.name in ks else b
+    memo: dict[tuple[int, int], tuple[object, ...]] = {}  # equal links truncated once
+    st = evolve(s, beams=tuple(truncate(b, ks[b.name], memo) if b.name in ks else b
                                for b in s.beams))
     a = assemble(st)
     eig = eigen(a, np.arange(a.n))

@@ -66,9 +66,12 @@ def craig_bampton_family(
         else:
             Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
             parts = [Kc, Mc]
-        h = hashlib.blake2b(digest_size=20)
+        # sha256: the processors' SHA instructions make it the fastest digest of hashlib
+        # here (31 against blake2b's 49 us for a 66x66 link matrix; a 6-UPS one-off
+        # digests 24 of them); a cache key, not a signature
+        h = hashlib.sha256()
         for x in parts:
-            h.update(np.ascontiguousarray(x).tobytes())
+            h.update(np.ascontiguousarray(x).data)
         key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
                h.digest())
         hit = cache.get(key)
@@ -182,19 +185,31 @@ def n_boundary(b: Beam) -> int:
     return 6 * b.nodes.shape[0]
 
 
-def truncate(b: Beam, k: int) -> Beam:
-    """A reduced link keeping its first ``k`` fixed-interface modes (from its family)."""
+def truncate(b: Beam, k: int,
+             memo: dict[tuple[int, int], tuple[Any, ...]] | None = None) -> Beam:
+    """A reduced link keeping its first ``k`` fixed-interface modes (from its family).
+
+    ``memo``: kept across the links of one structure, the truncated family of equal links
+    (one family, the same ``k``) is made once; keyed by the family's identity, so it must
+    not outlive the structure.
+    """
     if b.reduction is None or b.local_K is None or b.local_M is None:
         return b
-    d = n_boundary(b) + k
+    red = b.reduction
+    key = (id(red), k)
+    hit = None if memo is None else memo.get(key)
+    if hit is None or hit[0] is not b.local_K or hit[1] is not b.local_M:
+        d = n_boundary(b) + k
+        hit = (b.local_K, b.local_M, b.local_K[:d, :d], b.local_M[:d, :d], evolve(
+            red, omega2=red.omega2[:k], C=red.C[:k],
+            cut=float(red.omega2[k]) if k < red.omega2.size else float("inf")))
+        if memo is not None:
+            memo[key] = hit
     rec = None
     if b.recovery is not None:
-        rec = (b.recovery[0], b.recovery[1][:, :d])
-    red = b.reduction
-    return evolve(b, local_K=b.local_K[:d, :d], local_M=b.local_M[:d, :d], n_internal=k,
-                  recovery=rec, reduction=evolve(
-                      red, omega2=red.omega2[:k], C=red.C[:k],
-                      cut=float(red.omega2[k]) if k < red.omega2.size else float("inf")))
+        rec = (b.recovery[0], b.recovery[1][:, : n_boundary(b) + k])
+    return evolve(b, local_K=hit[2], local_M=hit[3], n_internal=k, recovery=rec,
+                  reduction=hit[4])
 
 
 CLUSTER_RTOL = 1e-6

@@ -87,6 +87,13 @@ def solve(
         Kd = cast(sp.spmatrix, K).toarray() if sp.issparse(K) else np.asarray(K)
         Md = cast(sp.spmatrix, M).toarray() if sp.issparse(M) else np.asarray(M)
         sc = _scaling(Kd, Md)
+        if not r and not check_symmetric:
+            # the reduced links' block structure, scaled block by block: the same numbers
+            # as scaling the whole matrices first, a third of the products (6-UPS)
+            got = _modal_block(Kd, Md, min(n, N_dof), _lapack(Kd, Md), sc)
+            if got is not None:
+                _check_definite(got[0])
+                return Eigen(got[0], got[1] * sc[:, None], 0)
         S = np.multiply.outer(sc, sc)  # exactly symmetric: K and M stay as symmetric
         Kd, Md = Kd * S, Md * S
         if check_symmetric:
@@ -103,7 +110,7 @@ def solve(
             Kd = _symmetric(basis.T @ Kd @ basis)
             Md = _symmetric(basis.T @ Md @ basis)
         n = min(n, Kd.shape[0])
-        w, V = _dense(Kd, Md, n)
+        w, V = _dense(Kd, Md, n, modal_block=bool(r) or check_symmetric)
         _check_definite(w)
         if basis is not None:
             V = basis @ V
@@ -194,7 +201,8 @@ def _symmetric(A: FloatArray) -> FloatArray:
     return A if np.array_equal(A, A.T) else 0.5 * (A + A.T)
 
 
-def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
+def _dense(K: FloatArray, M: FloatArray, k: int, modal_block: bool = True
+           ) -> tuple[FloatArray, FloatArray]:
     """Lowest ``k`` eigenpairs, computed as the largest of ``M v = mu (K + s M) v``.
 
     Factoring the stiffness rather than the mass (what shift-invert Lanczos does) makes
@@ -207,12 +215,13 @@ def _dense(K: FloatArray, M: FloatArray, k: int) -> tuple[FloatArray, FloatArray
     (trtrs). What ``scipy.linalg.eigh(..., driver="gvx")`` does, without its wrapper
     (10.8 M against 11.3 M instructions, callgrind, on the 6-UPS's 150-DOF model) and
     with a faster subset of eigenpairs. A stiffness with a diagonal block (reduced links'
-    modal coordinates) is factored from its other rows only (:func:`_modal_block`).
+    modal coordinates) is factored from its other rows only (:func:`_modal_block`;
+    ``modal_block=False``: that path was already tried).
     """
     N = K.shape[0]
     k = min(k, N)
     lapack = _lapack(K, M)
-    split = _modal_block(K, M, k, lapack)
+    split = _modal_block(K, M, k, lapack) if modal_block else None
     if split is not None:
         return split
     potrf, sygst, trtrs = lapack.potrf, lapack.sygst, lapack.trtrs
@@ -336,8 +345,8 @@ MODAL_BLOCK_MIN = 8
 """Fewest rows of ``K`` with a diagonal only (modal coordinates) for :func:`_modal_block`."""
 
 
-def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack
-                 ) -> tuple[FloatArray, FloatArray] | None:
+def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
+                 sc: FloatArray | None = None) -> tuple[FloatArray, FloatArray] | None:
     """:func:`_dense` for a stiffness with a diagonal block: the reduced links' modes.
 
     A Craig-Bampton link's fixed-interface coordinates ``i`` have ``K_ii = diag(omega^2)``
@@ -349,6 +358,11 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack
     besides the tridiagonal reduction, are not done. The same problem, the same pairs to
     rounding. None where ``K`` has no such block (or is all of it) or ``K_bb`` is
     singular (then :func:`_dense` shifts).
+
+    ``sc``: (N,) the symmetric scaling of :func:`_scaling`, applied to the blocks taken
+    (``K`` and ``M`` unscaled); each entry is multiplied by the same ``sc_p sc_q`` as
+    ``K * outer(sc, sc)`` would, so the pairs are those of the scaled matrices bit for
+    bit, in the scaled coordinates.
     """
     potrf, sygst, trtrs = lapack.potrf, lapack.sygst, lapack.trtrs
     N = K.shape[0]
@@ -359,19 +373,25 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack
     i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
     nb = b.size
     # blocks by take (rows, then columns): a third of the cost of np.ix_ indexing here
-    Lb, info = potrf(K.take(b, 0).take(b, 1), lower=1, clean=1)
+    Kbb, Mb, Mii, di = K.take(b, 0).take(b, 1), M.take(b, 0), M.take(i, 0).take(i, 1), d[i]
+    if sc is not None:
+        sb, si = sc[b], sc[i]
+        Kbb = Kbb * np.multiply.outer(sb, sb)
+        Mb = Mb * np.multiply.outer(sb, sc)
+        Mii = Mii * np.multiply.outer(si, si)
+        di = di * (si * si)
+    Lb, info = potrf(Kbb, lower=1, clean=1)
     if info != 0:
         return None
-    Mb = M.take(b, 0)
     Cbb, info = sygst(Mb.take(b, 1), Lb, itype=1, lower=1)
     _lapack_ok(info, "sygst")
     W, info = trtrs(Lb, Mb.take(i, 1), lower=1)  # L_b^-1 M_bi
     _lapack_ok(info, "trtrs")
-    r = 1.0 / np.sqrt(d[i])
+    r = 1.0 / np.sqrt(di)
     C = np.zeros((N, N))  # syevr reads the lower triangle
     C[:nb, :nb] = Cbb
     C[nb:, :nb] = (W * r).T
-    C[nb:, nb:] = M.take(i, 0).take(i, 1) * np.multiply.outer(r, r)
+    C[nb:, nb:] = Mii * np.multiply.outer(r, r)
     w, Y = _largest(C, k, lapack)
     Xb, info = trtrs(Lb, Y[:nb], lower=1, trans=1)
     _lapack_ok(info, "trtrs")
