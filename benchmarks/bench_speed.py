@@ -109,7 +109,8 @@ def host_speed(repeat: int) -> str:
     The ratios depend on the machine, not only on the code: pinflex's per-pose work is
     interpreted Python around small LAPACK calls, OpenSees' is compiled C++. Seen here:
     on two machines of the same kind and library versions, OpenSees' 6-UPS solve took
-    the same 174-176 ms while pinflex's stages took 1.6-1.7 times as long on one.
+    about the same (167-179 ms) while pinflex's stages took 1.6-1.8 times as long on one
+    (README, Speed).
     """
     def loop() -> None:
         s = 0
