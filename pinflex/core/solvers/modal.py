@@ -263,8 +263,9 @@ def _lapack(K: FloatArray, M: FloatArray) -> _Lapack:
 
 SYTRD_BLOCKED_MIN = 100
 """Fewest rows for which the tridiagonal reduction is given a blocked workspace: below,
-LAPACK's unblocked form is faster, above the blocked one (one BLAS thread, this machine:
-43 against 59 us at 53 rows, 601 against 480 us at 150; even at about 100)."""
+LAPACK's unblocked form is faster, above the blocked one (one BLAS thread, timed on the
+development machine: 43 against 59 us at 53 rows, 601 against 480 us at 150; the two are
+even at about 100)."""
 
 _ULP = float(np.finfo(np.float64).eps)
 _SAFMIN = float(np.finfo(np.float64).tiny)
@@ -277,18 +278,20 @@ def _largest(C: FloatArray, k: int, lapack: _Lapack) -> tuple[FloatArray, FloatA
     tridiagonal form ``T = Q^T C Q`` (sytrd), then syevr bisects for each wanted eigenvalue
     (stebz), inverse-iterates for its vector (stein) and multiplies by ``Q`` (ormtr). Here
     all eigenvalues of ``T`` come from the root-free QR iteration (sterf), which on the
-    robots' standard forms is several times cheaper than bisecting for the wanted ones,
-    then the same stein, and ``Q`` applied by ormqr (scipy has no ormtr; ``Q``'s
-    reflectors below the subdiagonal are a QR factor's). Both find the eigenvalues to
-    ``eps ||T||`` absolutely. Measured on the user-meshed robots' standard forms (one BLAS
-    thread, best of 7, three rounds in turn): five-bar map pose (53 rows, 6 pairs) 210 ->
-    134 us, 6-UPS pose (150 rows, 10 pairs) 1347-1429 -> 986-990 us (the blocked
-    tridiagonal reduction is 120 us of that); frequencies within 2e-14 of syevr's.
+    robots' standard forms is cheaper than bisecting for the wanted ones (53 rows: all 53 in
+    40-52 us, 10 by bisection in 162 us), then the same stein, and ``Q`` applied by ormqr
+    (scipy has no ormtr; ``Q``'s reflectors below the subdiagonal are a QR factor's). Both
+    find the eigenvalues to ``eps ||T||`` absolutely. Measured on the user-meshed robots'
+    standard forms (one BLAS thread, best of 7, three rounds in turn): five-bar map pose (53
+    rows, 6 pairs) 210 -> 134 us, 6-UPS pose (150 rows, 10 pairs) 1347-1429 -> 986-990 us
+    (of which the tridiagonal reduction, blocked, is 480 us). Frequencies within 1e-13 of
+    syevr's (relative, 8 modes of every bundled robot with three option sets); vectors as
+    close as the modes' separation allows (a repeated frequency's basis is any).
 
     stein is told that ``T`` is one block, which holds when no off-diagonal is negligible
-    by stebz's own test. Where one is (a matrix that splits, such as one with exactly
-    repeated eigenvalues or decoupled parts) or stein does not converge, syevr itself is
-    called.
+    by stebz's own test (a repeated eigenvalue in rounding does not split it: stein keeps
+    such a pair orthogonal). Where one is (a matrix of decoupled parts) or stein does not
+    converge, syevr itself is called.
 
     Args:
         C: (N, N) symmetric, lower triangle significant.
