@@ -99,3 +99,31 @@ def test_false_is_not_zero() -> None:
     guyan = pinflex.modes(robot, n=4, reduce=0)
     assert guyan.dofs < full.dofs
     assert np.all(guyan.frequencies_hz >= full.frequencies_hz * (1 - 1e-12))  # Rayleigh-Ritz
+
+
+def test_truncation_memo_shares_equal_links_family_with_the_same_numbers() -> None:
+    """Equal links truncated with a memo (what every pose's first trial does) are the
+    links truncated one by one, array for array, and share one truncated family
+    (pinflex.core.families.truncate)."""
+    from pinflex.core.families import family_size, truncate
+    from pinflex.robot.structure import structure_at
+
+    robot = pinflex.load("stewart")
+    res = pinflex.modes(robot, n=6)
+    s = structure_at(robot, res.q)
+    reduced = [b for b in s.beams if family_size(b)]
+    assert len(reduced) == 12 and len({id(b.reduction) for b in reduced}) == 1  # one family
+    memo: dict[tuple[int, int], tuple[object, ...]] = {}
+    for k in (3, 5):
+        shared = [truncate(b, k, memo) for b in reduced]
+        alone = [truncate(b, k) for b in reduced]
+        for x, y in zip(shared, alone, strict=True):
+            assert x.n_internal == y.n_internal == k
+            for field in ("local_K", "local_M"):
+                assert np.array_equal(getattr(x, field), getattr(y, field))
+            assert x.reduction is not None and y.reduction is not None
+            assert np.array_equal(x.reduction.omega2, y.reduction.omega2)
+            assert np.array_equal(x.reduction.C, y.reduction.C)
+            assert x.reduction.cut == y.reduction.cut
+            assert np.array_equal(x.nodes, y.nodes)  # each link keeps its own placement
+        assert len({id(b.reduction) for b in shared}) == 1

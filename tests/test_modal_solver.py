@@ -117,3 +117,29 @@ def test_largest_pairs_are_syevr_s(case: str, caplog: pytest.LogCaptureFixture) 
     np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-13 * w_ref[-1])
     np.testing.assert_allclose(Y.T @ Y, np.eye(k), atol=1e-12)
     assert np.abs(C @ Y - Y * w).max() <= 1e-12 * w_ref[-1]
+
+
+def test_block_scaling_is_whole_matrix_scaling_bit_for_bit() -> None:
+    """The pipeline's solve (exactly symmetric input, no mechanism) scales only the blocks
+    the reduced links' structure uses; the checked path scales both whole matrices first.
+    Each entry is multiplied by the same scale product, so the two give the same bits
+    (pinflex.core.solvers.modal.solve)."""
+    rng = np.random.default_rng(5)
+    nb, ni = 24, 16
+    A = rng.standard_normal((nb, nb))
+    B = rng.standard_normal((nb + ni, nb + ni))
+    K = np.zeros((nb + ni, nb + ni))
+    K[:nb, :nb] = A @ A.T + nb * np.eye(nb)
+    K[nb:, nb:] = np.diag(rng.uniform(50.0, 500.0, ni))
+    M = B @ B.T + (nb + ni) * np.eye(nb + ni)
+    s = np.exp(rng.uniform(-6.0, 6.0, nb + ni))  # tonnes next to grams: scaling matters
+    K, M = K * np.multiply.outer(s, s), M * np.multiply.outer(s, s)
+    p = rng.permutation(nb + ni)
+    K, M = K[np.ix_(p, p)], M[np.ix_(p, p)]
+    from pinflex.core.solvers import modal
+
+    assert modal._modal_block(K, M, 5, modal._lapack(K, M), modal._scaling(K, M)) is not None
+    fast = solve(K, M, 5, check_symmetric=False)
+    checked = solve(K, M, 5, check_symmetric=True)  # symmetric: the same matrices, scaled whole
+    assert np.array_equal(fast.omega2, checked.omega2)
+    assert np.array_equal(fast.shapes, checked.shapes)
