@@ -289,9 +289,10 @@ def _largest(C: FloatArray, k: int, lapack: _Lapack) -> tuple[FloatArray, FloatA
     close as the modes' separation allows (a repeated frequency's basis is any).
 
     stein is told that ``T`` is one block, which holds when no off-diagonal is negligible
-    by stebz's own test (a repeated eigenvalue in rounding does not split it: stein keeps
-    such a pair orthogonal). Where one is (a matrix of decoupled parts) or stein does not
-    converge, syevr itself is called.
+    by stebz's own test (a repeated eigenvalue need not split it in rounding; stein then
+    keeps the pair orthogonal, as inside syevr). Where one is (a matrix of decoupled parts,
+    or a repeated eigenvalue that split it) or stein does not converge, syevr itself is
+    called.
 
     Args:
         C: (N, N) symmetric, lower triangle significant.
