@@ -19,6 +19,12 @@ is solved at every pose. OpenSees keeps nothing: its model is built and solved a
 call (its geometry changes with the pose; the home pose is timed, the others cost the
 same). The stage breakdown calls the pipeline's public stages one by one.
 
+Two one-offs are told apart: in this process (``pinflex.load`` + ``pinflex.modes`` against
+building and solving the OpenSees model, both with their modules imported: a notebook or
+a script that analyses once), and in a new process each (``pinflex modes`` as a shell
+command against a new ``python`` running the OpenSees model: interpreter start and
+imports included, what a CLI user waits for).
+
 Timings are best of ``--repeat`` runs (the machine is shared: noisy).
 
     PYTHONPATH=$PWD python benchmarks/bench_speed.py [--repeat 5] [--map-side 12]
@@ -31,6 +37,7 @@ import os
 import platform
 import re
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -75,6 +82,38 @@ def paired(fa: Callable[[], object], fb: Callable[[], object], repeat: int
             f()
             ts.append(time.perf_counter() - t)
     return min(ta), min(tb)
+
+
+def run_process(argv: list[str]) -> None:
+    """Run a command to its end (its output discarded); a failure stops the benchmark."""
+    proc = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}): {proc.stderr[-500:]}")
+
+
+def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
+    """The one-off as a shell command: a new Python process each, imports included.
+
+    pinflex: ``python -m pinflex modes PKG -n 10 --json`` (the ``pinflex`` command). OpenSees:
+    a new ``python -c`` that imports tests/opensees_models.py and builds and solves the same
+    mesh. Run in turn, best of ``repeat``. Also timed: a process that only imports numpy,
+    scipy.linalg and pinocchio (what pinflex cannot start without), and the same with
+    yourdfpy (pinflex's URDF reader; it imports trimesh).
+    """
+    py = sys.executable
+    tests = str(ROOT / "tests")
+    t_pf, t_os = paired(
+        lambda: run_process([py, "-m", "pinflex", "modes", str(pkg), "-n", str(N), "--json"]),
+        lambda: run_process([py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
+                                       f"import opensees_models as om; om.{opensees_call}"]),
+        repeat)
+    base = "import numpy, scipy.linalg, pinocchio"
+    t_base, t_urdf = paired(lambda: run_process([py, "-c", base]),
+                            lambda: run_process([py, "-c", base + ", yourdfpy"]), repeat)
+    return (f"  one-off in a new process (a shell command, interpreter and imports included): "
+            f"pinflex modes --json {t_pf:.2f} s, OpenSees script {t_os:.2f} s -> "
+            f"{t_os / t_pf:.2g}x; a process importing numpy, scipy.linalg and pinocchio "
+            f"{t_base:.2f} s, with yourdfpy {t_urdf:.2f} s")
 
 
 def user_copy(name: str, elements: int, where: Path) -> Path:
@@ -195,9 +234,11 @@ def main() -> None:
     print(host_speed(args.repeat))
     print("(shared with other jobs while measured: best of", args.repeat, "runs)")
     tmp = Path(tempfile.mkdtemp())
-    cases = (("stewart", 10, poses_stewart, lambda el: om.stewart_frequencies(N, el, 1e14)),
-             ("fivebar", 20, poses_fivebar, lambda el: om.fivebar_frequencies(N, el)))
-    for name, el, poses, opensees in cases:
+    cases = (("stewart", 10, poses_stewart, lambda el: om.stewart_frequencies(N, el, 1e14),
+              "stewart_frequencies({n}, {el}, 1e14)"),
+             ("fivebar", 20, poses_fivebar, lambda el: om.fivebar_frequencies(N, el),
+              "fivebar_frequencies({n}, {el})"))
+    for name, el, poses, opensees, call in cases:
         pkg = user_copy(name, el, tmp)
         robot = pinflex.load(pkg)
         ref = pinflex.modes(robot, n=N, beam="continuous").frequencies_hz
@@ -242,9 +283,10 @@ def main() -> None:
 
         t_one, t_os1 = paired(one_off, lambda el=el, f=opensees: f(el), args.repeat)
         t_os = min(t_os, t_os1)
-        print(f"  one-off (load + modes): pinflex {t_one * 1e3:7.2f} ms, OpenSees "
-              f"{t_os * 1e3:7.2f} ms -> {t_os / t_one:5.3g}x" + target(name, "one-off",
-                                                                   t_os / t_one))
+        print(f"  one-off in this process (load + modes; imports done): pinflex "
+              f"{t_one * 1e3:7.2f} ms, OpenSees {t_os * 1e3:7.2f} ms -> {t_os / t_one:5.3g}x"
+              + target(name, "one-off", t_os / t_one))
+        print(new_process(pkg, call.format(n=N, el=el), args.repeat))
         # map throughput, one process
         side = args.map_side
         if name == "stewart":

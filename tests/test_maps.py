@@ -17,7 +17,8 @@ import pinflex.maps.mapping as maps
 from pinflex.cli.map import main as map_main
 from pinflex.errors import PinflexError
 from pinflex.maps.grid import parse_grid
-from pinflex.maps.mapping import Evaluator, Outcome, Progress
+from pinflex.maps.mapping import Evaluator, Outcome
+from pinflex.maps.progress import Progress
 from pinflex.maps.tracking import ModeTracker, mac_matrix
 
 _REAL_CALL = Evaluator.__call__

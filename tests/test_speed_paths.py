@@ -10,6 +10,8 @@ not depend on the poses analysed before), not a copied value.
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -200,3 +202,45 @@ def test_equal_links_share_their_local_matrices() -> None:
                                     nodes=lower[0].nodes * 1.01)
     K, _ = local_link_matrices(stretched, robot.cache)
     assert K is not a[0] and not np.array_equal(K, a[0])
+
+
+#: What ``import pinflex`` must not import: each is needed by one feature only, and costs a
+#: one-off analysis (a CLI call) its import time when imported eagerly (measured with
+#: ``python -X importtime``, development machine: scipy.optimize 0.1-0.4 s, tqdm 0.03-0.05 s,
+#: asyncio 0.02 s; the viewer, plotting, Dask and table modules more).
+LAZY = ("scipy.optimize", "tqdm", "asyncio", "trimesh", "yourdfpy", "meshcat", "matplotlib",
+        "xarray", "pandas", "dask", "sectionproperties", "openseespy")
+
+
+def test_import_pinflex_leaves_feature_modules_unimported() -> None:
+    """``import pinflex`` imports what every analysis needs, not what maps (mode tracking,
+    the progress bar, Dask), the viewer or the readers of meshes need."""
+    code = ("import sys, pinflex; print(' '.join(m for m in " + repr(LAZY)
+            + " if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert proc.stdout.split() == []
+
+
+def test_a_pinocchio_model_is_analysed_without_the_urdf_reader() -> None:
+    """A user's Pinocchio objects go through no URDF reader: yourdfpy and trimesh (0.4-0.55
+    s of a new process, bench_speed) and scipy.optimize stay unimported."""
+    code = """
+import sys
+import pinocchio as pin
+import pinflex
+from pinflex.robot.bundled import find_bundled
+urdf = str(find_bundled("fivebar") / "robot.urdf")
+model = pin.buildModelFromUrdf(urdf)
+fa = model.frames[model.getFrameId("dummy")]
+fb = model.frames[model.getFrameId("tool")]
+loop = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, model, fa.parentJoint,
+                                fa.placement, fb.parentJoint, fb.placement, pin.LOCAL)
+robot = pinflex.from_pinocchio(model, [loop], flex=str(find_bundled("fivebar") / "flex.toml"))
+res = pinflex.modes(robot, n=3)
+print(' '.join(m for m in LAZY if m in sys.modules))
+""".replace("LAZY", repr(LAZY))
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == []

@@ -21,7 +21,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.io
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg

@@ -42,7 +42,6 @@ from pinflex.maps.files import FORMAT, MapArrays
 from pinflex.maps.grid import MAX_POSES, PLATFORM_AXES, check_axes
 from pinflex.maps.job import STIFFNESS_ENTRIES, Evaluator, Job, Outcome, stiffness_value
 from pinflex.maps.plot import plot_map
-from pinflex.maps.progress import Progress
 from pinflex.maps.result import MapResult, options_record
 from pinflex.maps.run import _close_client, _run_dask, _run_inprocess, _run_pool, dask_client
 from pinflex.maps.store import _Store, open_store
@@ -52,7 +51,7 @@ from pinflex.robot.pose import pose_values
 from pinflex.robot.robot import Robot, load
 
 __all__ = [
-    "FORMAT", "STIFFNESS_ENTRIES", "Evaluator", "Job", "MapResult", "Outcome", "Progress",
+    "FORMAT", "STIFFNESS_ENTRIES", "Evaluator", "Job", "MapResult", "Outcome",
     "dask_client", "map", "plot_map", "stiffness_value",
 ]
 
@@ -236,6 +235,8 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     client = None
     own_client = False
     computed = 0
+    from pinflex.maps.progress import Progress  # tqdm is imported when a map runs
+
     try:
         with Progress(len(todo), progress) as bar:
             outcomes: Iterator[Outcome]

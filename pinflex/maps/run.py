@@ -8,7 +8,6 @@ find them by module path; each worker keeps one :class:`~pinflex.maps.job.Evalua
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import logging
 import multiprocessing
@@ -157,17 +156,17 @@ def _run_dask(job: Job, todo: Sequence[int], client: Any, chunk: int) -> Iterato
         client.cancel([f for f in futs if not f.done()])
 
 
-_CLOSE_FAILURES = (OSError, RuntimeError, TimeoutError, asyncio.TimeoutError)
-
-
 def _close_client(client: Any) -> None:
     """Close a client (and the LocalCluster it started); a failure to close is logged."""
+    import asyncio  # here, not at import: only Dask maps need it
+
+    failures = (OSError, RuntimeError, TimeoutError, asyncio.TimeoutError)
     cluster = getattr(client, "cluster", None)
     for what in (client, cluster):
         if what is None:
             continue
         try:
             what.close()
-        except _CLOSE_FAILURES as exc:  # the map is done: do not lose it to a shutdown
+        except failures as exc:  # the map is done: do not lose it to a shutdown
             log.warning("closing the Dask %s failed: %s: %s", type(what).__name__,
                         type(exc).__name__, exc)

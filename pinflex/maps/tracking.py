@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -119,6 +118,10 @@ class ModeTracker:
                 M += (u.T @ unit)[o] ** 2
             if len(refs) > 1:
                 M /= len(refs)
+            # imported here: scipy.optimize takes 0.1-0.4 s to import, which every
+            # ``import pinflex`` (a CLI call) paid when only maps use it
+            from scipy.optimize import linear_sum_assignment
+
             rows, cols = linear_sum_assignment(M, maximize=True)
             order = cols[np.argsort(rows)]
             mac_min = float(M[rows, cols].min())
