@@ -40,6 +40,10 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
         assert float(bound) <= 1e-4  # the default tolerance
     devs = re.findall(r"max deviation from the full mesh ([0-9.e+-]+)", out)
     assert len(devs) == 2 and all(float(d) <= 5e-4 for d in devs)
+    # both one-offs are printed: in this process, and as a shell command in a new one
+    assert out.count("one-off in this process") == 2
+    assert len(re.findall(r"one-off in a new process .*: pinflex modes --json [0-9.]+ s, "
+                          r"OpenSees script [0-9.]+ s", out)) == 2
 
 
 def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:

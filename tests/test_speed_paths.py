@@ -244,3 +244,21 @@ print(' '.join(m for m in LAZY if m in sys.modules))
                           timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.split() == []
+
+
+def test_a_map_logged_to_a_file_does_not_import_asyncio() -> None:
+    """The progress bar written to a log (stderr not a terminal) imports tqdm's text bar
+    only: tqdm.contrib (the terminal's log redirection) imports asyncio, 60 ms of a first
+    map (measured with cProfile on the five-bar's 144 poses)."""
+    code = """
+import sys
+import pinflex
+m = pinflex.map("fivebar", grid={"mot1": [0.0, 0.05]}, n=2, progress=True)
+assert m.ok.all()
+print("asyncio" in sys.modules, "tqdm" in sys.modules)
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == ["False", "True"]
+    assert "pinflex map" in proc.stderr  # the bar was drawn, as lines

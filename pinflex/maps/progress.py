@@ -20,7 +20,6 @@ import warnings
 from types import TracebackType
 from typing import Any, TextIO
 
-from tqdm.contrib.logging import logging_redirect_tqdm
 from tqdm.std import TqdmExperimentalWarning
 from tqdm.std import tqdm as std_tqdm
 
@@ -93,6 +92,10 @@ class Progress:
         if (callable(isatty) and isatty()) or (stream is None and _in_notebook()):
             self._bar = _Bar(file=out, mininterval=0.2, **common)
             if stream is None:  # log records above the bar, not through it
+                # imported here: tqdm.contrib imports tqdm.auto and so asyncio (60 ms of a
+                # first map), which a map drawn elsewhere does not need
+                from tqdm.contrib.logging import logging_redirect_tqdm
+
                 self._redirect = contextlib.ExitStack()
                 self._redirect.enter_context(logging_redirect_tqdm(tqdm_class=_Bar))
         else:
