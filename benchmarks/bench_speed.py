@@ -303,10 +303,10 @@ def main() -> None:
         pinflex.map(robot, grid=grid, n=6, processes=1)
         rate_first = side * side / (time.perf_counter() - t)
         rounds = max(1, min(3, args.repeat))
-        rate = side * side / best(lambda g=grid: pinflex.map(robot, grid=g, n=6,
-                                                            processes=1), rounds)
-        rate_plain = side * side / best(lambda g=grid: pinflex.map(
-            robot, grid=g, n=6, processes=1, track=False), rounds)
+        rate = side * side / best(lambda r=robot, g=grid: pinflex.map(
+            r, grid=g, n=6, processes=1), rounds)
+        rate_plain = side * side / best(lambda r=robot, g=grid: pinflex.map(
+            r, grid=g, n=6, processes=1, track=False), rounds)
         m = pinflex.map(robot, grid=grid, n=6, processes=1, track=False)
         mf = pinflex.map(robot, grid=grid, n=6, processes=1, track=False,
                          options={"reduce": False})
