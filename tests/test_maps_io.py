@@ -589,13 +589,19 @@ def _imports(path: Path) -> tuple[set[str], list[tuple[str, int]]]:
 
 
 OPTIONAL = ("matplotlib", "xarray", "pandas", "dask")  # extras: imported when asked for
+DEFERRED = {("mapping.py", "pinflex.maps.progress"), ("progress.py", "tqdm.contrib.logging"),
+            ("run.py", "asyncio"), ("tracking.py", "scipy.optimize")}
+"""Imported when a map uses them, so that ``import pinflex`` does not pay for them (mode
+tracking, the progress bar and its terminal log redirection, Dask's shutdown;
+tests/test_speed_paths.py); every other function-level import would be a cycle dodged."""
 
 
 def test_maps_layout() -> None:
     files = sorted(MAPS.glob("*.py")) + [MAPS.parent / "cli" / "map.py"]
     for f in files:
         top, inner = _imports(f)
-        dodges = [(m, line) for m, line in inner if not m.startswith(OPTIONAL)]
+        dodges = [(m, line) for m, line in inner
+                  if not m.startswith(OPTIONAL) and (f.name, m) not in DEFERRED]
         assert not dodges, f"{f.name}: function-level imports of {dodges}"
         assert len(f.read_text().splitlines()) < 400, f"{f.name} is over 400 lines"
     plot_top, _ = _imports(MAPS / "plot.py")
