@@ -392,7 +392,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     W, info = trtrs(Lb, Mb.take(i, 1), lower=1)  # L_b^-1 M_bi
     _lapack_ok(info, "trtrs")
     r = 1.0 / np.sqrt(di)
-    C = np.zeros((N, N))  # syevr reads the lower triangle
+    C = np.zeros((N, N))  # _largest reads the lower triangle
     C[:nb, :nb] = Cbb
     C[nb:, :nb] = (W * r).T
     C[nb:, nb:] = Mii * np.multiply.outer(r, r)
