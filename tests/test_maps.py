@@ -118,11 +118,31 @@ def test_shapes_and_values(robot: pinflex.Robot, full: maps.MapResult) -> None:
     np.testing.assert_allclose(full.frequencies_hz[i, j], res.frequencies_hz, rtol=1e-12)
     assert full.mechanisms[i, j] == len(res.mechanisms)
     np.testing.assert_allclose(np.sort(full.tracked_hz, axis=-1), full.frequencies_hz)
+    assert full.error_estimate.shape == (3, 4, 4)
+    np.testing.assert_array_equal(full.error_estimate[i, j], res.error_estimate)
     idx, pose, f1 = full.best()
     assert f1 == np.nanmax(full.frequencies_hz[..., 0]) and pose == full.pose_at(idx)
     d = full.to_dict()
     json.dumps(d)
     assert d["poses"] == 12 and d["ok"] == 12 and d["best"]["f1_hz"] == f1
+
+
+def test_each_pose_states_its_error_bound_against_the_full_mesh() -> None:
+    """A map of a five-bar meshed as a user meshes it (20 elements per link, the issue's
+    case): every frequency of the default (reduced) map is within the bound its pose states
+    of the same map on the full mesh, and the bounds are below the default tolerance 1e-4;
+    the full mesh states 0."""
+    robot = pinflex.load("fivebar")
+    grid = {"mot1": [-0.15, 0.0, 0.15], "mot2": [-0.1, 0.12]}
+    auto = maps.map(robot, grid=grid, n=6, track=False, options={"elements": 20})
+    mesh = maps.map(robot, grid=grid, n=6, track=False,
+                    options={"elements": 20, "reduce": False})
+    assert auto.ok.all() and mesh.ok.all()
+    e = auto.error_estimate
+    assert e.shape == (3, 2, 6) and np.all(e > 0) and np.all(e <= 1e-4)
+    assert np.all(np.abs(auto.frequencies_hz / mesh.frequencies_hz - 1) <= e)
+    assert np.all(mesh.error_estimate == 0)
+    assert auto.to_dict()["error_estimate_max"] == float(e.max())
 
 
 def test_pose_by_name_or_dict_for_other_joints(robot: pinflex.Robot) -> None:

@@ -158,6 +158,43 @@ def test_files_of_010_still_resume(robot: pinflex.Robot, tmp_path: Path) -> None
     np.testing.assert_array_equal(old.frequencies_hz, res.frequencies_hz)
 
 
+def _without_estimates(out: Path, rows: int) -> None:
+    """Rewrite a CSV map as written before maps kept the error estimates, first ``rows`` kept."""
+    first, _, rest = out.read_text().partition("\n")
+    table = list(csv.reader(io.StringIO(rest)))
+    keep = [i for i, c in enumerate(table[0]) if not c.startswith("error")]
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows([[r[i] for i in keep]
+                                                    for r in table[: rows + 1]])
+    out.write_text(first + "\n" + buf.getvalue())
+
+
+def test_maps_without_error_estimates_still_read_and_resume(
+        robot: pinflex.Robot, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    out = tmp_path / "m.csv"
+    res = pinflex.map(robot, grid=GRID, n=3, out=out)
+    assert np.all(np.isfinite(res.error_estimate))
+    _without_estimates(out, rows=12)
+    old = pinflex.read_map(out)
+    assert old.error_estimate is None and "error_estimate" not in old.to_xarray()
+    assert "error1" not in old.to_pandas() and "error_estimate_max" not in old.to_dict()
+    np.testing.assert_array_equal(old.frequencies_hz, res.frequencies_hz)
+    _without_estimates(out, rows=4)  # an old map that was interrupted: resumed in its form
+    with caplog.at_level(logging.WARNING, "pinflex"):
+        again = pinflex.map(robot, grid=GRID, n=3, out=out)
+    assert "written without the error estimates" in caplog.text
+    assert again.computed == 8 and again.error_estimate is None
+    assert pinflex.read_map(out) == again
+    np.testing.assert_array_equal(again.frequencies_hz, res.frequencies_hz)
+    # an npz without them reads back with None too
+    npz = tmp_path / "m.npz"
+    pinflex.map(robot, grid=GRID, n=3, out=npz)
+    with np.load(npz) as z:
+        arrays = {k: z[k] for k in z.files if k != "error_estimate"}
+    np.savez(npz, **arrays)
+    assert pinflex.read_map(npz).error_estimate is None
+
+
 def test_values_of_an_old_csv_come_from_its_rows(robot: pinflex.Robot, tmp_path: Path) -> None:
     out = tmp_path / "m.csv"
     res = pinflex.map(robot, grid={"mot1": [-0.2, 0.05, 0.1]}, n=2, out=out)
@@ -298,6 +335,8 @@ def test_to_xarray(stiff: MapResult, tmp_path: Path) -> None:
     assert ds["stiffness"].attrs["units"] == "N/m"
     np.testing.assert_array_equal(ds["frequencies_hz"].values, stiff.frequencies_hz)
     np.testing.assert_array_equal(ds["tracked_hz"].values, stiff.tracked_hz)
+    np.testing.assert_array_equal(ds["error_estimate"].values, stiff.error_estimate)
+    assert ds["error_estimate"].dims == ("mot1", "mot2", "mode")
     np.testing.assert_array_equal(ds["stiffness"].values, stiff.stiffness)
     np.testing.assert_array_equal(ds["mechanisms"].values, stiff.mechanisms)
     # a pose by its joint values, a mode by its number
@@ -334,7 +373,7 @@ def test_to_pandas_wide_is_the_csv(robot: pinflex.Robot, tmp_path: Path) -> None
     assert len(df) == 12 and df.index.names == ["mot1", "mot2"]
     for (key, r), (_, row) in zip(df.iterrows(), enumerate(rows), strict=True):
         assert key == (float(row["mot1"]), float(row["mot2"]))
-        for col in ("f1_hz", "f3_hz", "tracked2_hz", "stiffness"):
+        for col in ("f1_hz", "f3_hz", "tracked2_hz", "error1", "error3", "stiffness"):
             assert r[col] == float(row[col])
         assert r["mechanisms"] == int(row["mechanisms"]) and r["ok"]
     assert df.attrs["robot"] == "2prrr"
@@ -343,7 +382,8 @@ def test_to_pandas_wide_is_the_csv(robot: pinflex.Robot, tmp_path: Path) -> None
 def test_to_pandas_long(stiff: MapResult) -> None:
     df = stiff.to_pandas("long")
     assert len(df) == 12 * 4 and df.index.names == ["mot1", "mot2", "mode"]
-    assert list(df.columns) == ["frequencies_hz", "tracked_hz"]
+    assert list(df.columns) == ["frequencies_hz", "tracked_hz", "error_estimate"]
+    assert df.loc[(0.2, GRID["mot2"][1], 2), "error_estimate"] == stiff.error_estimate[2, 1, 1]
     assert df.loc[(0.2, GRID["mot2"][1], 2), "frequencies_hz"] == stiff.frequencies_hz[2, 1, 1]
     one = pinflex.map("2prrr", grid={"mot1": [0.0, 0.1]}, n=2).to_pandas()
     assert isinstance(one.index, pd.Index) and one.index.name == "mot1"

@@ -105,6 +105,9 @@ def _text(res: MapResult) -> str:
 
         lines.append(f"f1 from {d['worst']['f1_hz']:.4g} Hz (at {at(d['worst']['pose'])}) "
                      f"to {d['best']['f1_hz']:.4g} Hz (at {at(d['best']['pose'])})")
+        if d.get("error_estimate_max") is not None:
+            lines.append(f"error bound against the full mesh as given: at most "
+                         f"{d['error_estimate_max']:.1e} (relative, per frequency)")
         mm = d["mechanism_modes"]
         lines.append(f"zero-stiffness motions: {mm['min']}" +
                      (f" to {mm['max']}" if mm["max"] != mm["min"] else ""))

@@ -37,11 +37,26 @@ changed; zlib.error: bad compressed data; the rest: cut, wrong CRC, not an array
 FloatArray = NDArray[np.float64]
 
 
-def columns(axes: Sequence[str], n: int) -> list[str]:
-    """The columns of a CSV map over ``axes`` with ``n`` modes, in file order."""
+def columns(axes: Sequence[str], n: int, estimates: bool = True) -> list[str]:
+    """The columns of a CSV map over ``axes`` with ``n`` modes, in file order.
+
+    ``estimates``: with the ``error{k}`` columns (each frequency's error bound); files
+    written before maps kept them do not have these, and still resume and read.
+    """
     return ([f"i_{a}" for a in axes] + list(axes) + [f"f{k + 1}_hz" for k in range(n)]
             + [f"tracked{k + 1}_hz" for k in range(n)]
+            + ([f"error{k + 1}" for k in range(n)] if estimates else [])
             + ["mac_min", "mechanisms", "stiffness", "status", "reason"])
+
+
+def csv_layout(names: Sequence[str] | None, axes: Sequence[str], n: int) -> bool | None:
+    """Whether CSV columns ``names`` carry the error estimates; None if not a map's columns."""
+    if names is None:
+        return None
+    for estimates in (True, False):
+        if list(names) == columns(axes, n, estimates):
+            return estimates
+    return None
 
 
 # ----------------------------------------------------------------------------- arrays
@@ -54,6 +69,8 @@ class MapArrays:
     Attributes:
         freq: shape + (n,) sorted frequencies [Hz] (NaN: not analysed).
         tracked: shape + (n,) tracked frequencies [Hz].
+        bound: shape + (n,) the error estimate of each sorted frequency (NaN: not
+            analysed, or not in the file read).
         mac: shape, smallest MAC of the tracking.
         mech: shape, zero-stiffness motions (-1: failed).
         stiff: shape, the stiffness entry, or None when no stiffness is mapped.
@@ -65,6 +82,7 @@ class MapArrays:
 
     freq: FloatArray
     tracked: FloatArray
+    bound: FloatArray
     mac: FloatArray
     mech: NDArray[np.int64]
     stiff: FloatArray | None
@@ -76,7 +94,8 @@ class MapArrays:
     def empty(cls, shape: tuple[int, ...], n: int, stiffness: bool) -> MapArrays:
         """Arrays of a map where nothing is computed yet."""
         return cls(np.full(shape + (n,), np.nan), np.full(shape + (n,), np.nan),
-                   np.full(shape, np.nan), np.full(shape, -1, dtype=np.int64),
+                   np.full(shape + (n,), np.nan), np.full(shape, np.nan),
+                   np.full(shape, -1, dtype=np.int64),
                    np.full(shape, np.nan) if stiffness else None,
                    np.zeros(shape, dtype=bool), np.zeros(shape, dtype=bool), {})
 
@@ -87,16 +106,18 @@ class MapArrays:
 
     def live(self) -> dict[str, Any]:
         """The arrays an npz map holds, by their name in the file (live references)."""
-        return {"frequencies_hz": self.freq, "tracked_hz": self.tracked, "mac_min": self.mac,
+        return {"frequencies_hz": self.freq, "tracked_hz": self.tracked,
+                "error_estimate": self.bound, "mac_min": self.mac,
                 "mechanisms": self.mech, "stiffness": self.stiff, "ok": self.ok}
 
     def put_row(self, flat: int, r: dict[str, Any]) -> None:
-        """Store a record read from a file (see :meth:`record`)."""
+        """Store a record read from a file (see :meth:`record`; no ``error{k}``: NaN)."""
         idx = np.unravel_index(flat, self.shape)
         n = self.freq.shape[-1]
         self.done[idx] = True
         self.freq[idx] = [_float(r[f"f{k + 1}_hz"]) for k in range(n)]
         self.tracked[idx] = [_float(r[f"tracked{k + 1}_hz"]) for k in range(n)]
+        self.bound[idx] = [_float(r.get(f"error{k + 1}")) for k in range(n)]
         self.mac[idx] = _float(r["mac_min"])
         self.mech[idx] = int(float(r["mechanisms"]))
         if self.stiff is not None:
@@ -124,6 +145,7 @@ class MapArrays:
         rec.update({a: float(v[i]) for a, v, i in zip(axes, values, idx, strict=True)})
         rec.update({f"f{k + 1}_hz": float(self.freq[idx][k]) for k in range(n)})
         rec.update({f"tracked{k + 1}_hz": float(self.tracked[idx][k]) for k in range(n)})
+        rec.update({f"error{k + 1}": float(self.bound[idx][k]) for k in range(n)})
         rec.update(mac_min=float(self.mac[idx]), mechanisms=int(self.mech[idx]),
                    stiffness=float(self.stiff[idx]) if self.stiff is not None else math.nan,
                    status="ok" if self.ok[idx] else "failed",

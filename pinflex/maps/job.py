@@ -60,6 +60,8 @@ class Outcome:
         mechanisms: zero-stiffness motions.
         stiffness: the stiffness entry, or NaN.
         reason: why the pose failed (or the stiffness could not be computed), else "".
+        error_estimate: (n,) the bound on each frequency's relative error against the full
+            mesh (``ModalResult.error_estimate``, NaN-padded), or None when failed.
 
     """
 
@@ -69,6 +71,7 @@ class Outcome:
     mechanisms: int
     stiffness: float
     reason: str
+    error_estimate: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -152,6 +155,9 @@ class Evaluator:
         f = np.full(job.n, np.nan)
         m = min(job.n, res.frequencies_hz.size)
         f[:m] = res.frequencies_hz[:m]
+        bound = np.full(job.n, np.nan)
+        if res.error_estimate is not None:  # always set (ModalResult fills it)
+            bound[:m] = res.error_estimate[:m]
         shapes = None
         if job.track and m:
             shapes = res.raw_node_shapes(m)
@@ -165,7 +171,7 @@ class Evaluator:
                                         job.stiffness_entry)
             except POSE_FAILURES as exc:
                 reason = f"stiffness: {_reason(exc)}"
-        return Outcome(flat, f, shapes, res.n_mechanisms, stiff, reason)
+        return Outcome(flat, f, shapes, res.n_mechanisms, stiff, reason, bound)
 
 
 def _reason(exc: BaseException) -> str:

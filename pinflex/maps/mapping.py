@@ -275,6 +275,8 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
         robot=robot.name, kind=kind, frame=frame, axes=names, values=values, units=units, n=n,
         frequencies_hz=arrays.freq, tracked_hz=arrays.tracked, mac_min=arrays.mac,
         mechanisms=arrays.mech, stiffness=arrays.stiff,
+        # as read_map gives it back: None from a file written without the estimates
+        error_estimate=arrays.bound if store is None or store.estimates else None,
         stiffness_entry=stiffness_entry if stiffness_frame else None, ok=arrays.ok,
         errors={tuple(int(i) for i in np.unravel_index(k, shape)): v
                 for k, v in sorted(arrays.errors.items())},
@@ -301,6 +303,8 @@ def _put(arrays: MapArrays, tracker: ModeTracker | None, o: Outcome) -> None:
     if o.frequencies is not None:
         arrays.ok[idx] = True
         arrays.freq[idx] = o.frequencies
+        if o.error_estimate is not None:
+            arrays.bound[idx] = o.error_estimate
         arrays.mech[idx] = o.mechanisms
         if arrays.stiff is not None:
             arrays.stiff[idx] = o.stiffness

@@ -4,8 +4,9 @@ The files are those ``pinflex.map(..., out=FILE)`` and ``pinflex map --out FILE`
 (:mod:`pinflex.maps.store`); nothing is recomputed and no robot is needed. A complete file
 gives a result equal (``==``) to the one the map returned. Files of pinflex 0.1.0 do not
 record the axis units of an actuator grid, the pose of the joints off the grid or the
-options: those come back as "" , {} and None, with a warning. Poses a file does not hold (a map
-that was interrupted) come back as failed with the reason "not computed".
+options: those come back as "" , {} and None, with a warning; files written before maps kept
+the error estimates give ``error_estimate`` None. Poses a file does not hold (a map that was
+interrupted) come back as failed with the reason "not computed".
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.errors import ConfigError, InputFileError
-from pinflex.maps.files import MapArrays, columns, read_csv, read_npz, row_index
+from pinflex.maps.files import MapArrays, csv_layout, read_csv, read_npz, row_index
 from pinflex.maps.grid import MAX_POSES
 from pinflex.maps.result import MapResult
 from pinflex.options import Options
@@ -61,8 +62,13 @@ def read_map(path: str | Path) -> MapResult:
     if suffix == ".csv":
         header, names, rows, cut = read_csv(p)
         d = _describe(p, header)
-        expected = 2 * len(d["axes"]) + 2 * d["n"] + 5  # checked before building them
-        if names is None or len(names) != expected or names != columns(d["axes"], d["n"]):
+        # checked by count before building the names
+        counts = tuple(2 * len(d["axes"]) + k * d["n"] + 5 for k in (2, 3))
+        if names is None or len(names) not in counts:
+            estimates = None
+        else:
+            estimates = csv_layout(names, d["axes"], d["n"])
+        if estimates is None:
             raise InputFileError(f"{p}: the columns are not those of this map's header: "
                                  f"the file is damaged")
         shape = tuple(c for _, _, c in d["ranges"])
@@ -78,6 +84,7 @@ def read_map(path: str | Path) -> MapResult:
         d = _describe(p, header)
         shape = tuple(c for _, _, c in d["ranges"])
         arrays = _arrays_from_npz(p, z, shape, d)
+        estimates = "error_estimate" in z
         values = d["values"] or tuple(np.linspace(a, b, c) for a, b, c in d["ranges"])
     missing = np.flatnonzero(~arrays.done.ravel())
     if missing.size:
@@ -93,7 +100,8 @@ def read_map(path: str | Path) -> MapResult:
     return MapResult(
         robot=d["robot"], kind=d["kind"], frame=d["frame"], axes=tuple(d["axes"]),
         values=tuple(values), units=d["units"], n=d["n"], frequencies_hz=arrays.freq,
-        tracked_hz=arrays.tracked, mac_min=arrays.mac, mechanisms=arrays.mech,
+        tracked_hz=arrays.tracked, error_estimate=arrays.bound if estimates else None,
+        mac_min=arrays.mac, mechanisms=arrays.mech,
         stiffness=arrays.stiff, stiffness_entry=d["stiffness_entry"], ok=arrays.ok,
         errors={tuple(int(i) for i in np.unravel_index(k, shape)): v
                 for k, v in sorted(arrays.errors.items())},
@@ -194,6 +202,8 @@ def _arrays_from_npz(path: Path, z: Mapping[str, NDArray[Any]], shape: tuple[int
         a = MapArrays(
             freq=np.asarray(z["frequencies_hz"], dtype=float).reshape(shape + (n,)),
             tracked=np.asarray(z["tracked_hz"], dtype=float).reshape(shape + (n,)),
+            bound=(np.asarray(z["error_estimate"], dtype=float).reshape(shape + (n,))
+                   if "error_estimate" in z else np.full(shape + (n,), np.nan)),
             mac=np.asarray(z["mac_min"], dtype=float).reshape(shape),
             mech=np.asarray(z["mechanisms"], dtype=np.int64).reshape(shape),
             stiff=(np.asarray(z["stiffness"], dtype=float).reshape(shape)

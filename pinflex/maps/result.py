@@ -32,8 +32,8 @@ LAYOUTS = ("wide", "long")
 """Layouts of :meth:`MapResult.to_pandas`."""
 
 _RUN_ONLY = ("computed", "seconds", "out")  # how a result was obtained, not what it is
-_VARIABLES = ("frequencies_hz", "tracked_hz", "mac_min", "mechanisms", "stiffness", "ok",
-              "reason")
+_VARIABLES = ("frequencies_hz", "tracked_hz", "error_estimate", "mac_min", "mechanisms",
+              "stiffness", "ok", "reason")
 
 
 def options_record(options: Options) -> dict[str, Any]:
@@ -79,6 +79,12 @@ class MapResult:
             (flex.toml's default pose, a named pose or a dict); empty for a platform grid.
         options: the analysis options, or None when not known (a file of pinflex 0.1.0).
         stiffness_frame: the frame of ``stiffness``, or None.
+        error_estimate: shape + (n,) the bound on the relative error of each of
+            ``frequencies_hz`` against the full mesh as given (``ModalResult``'s
+            ``error_estimate`` at that pose: 0 for the full mesh; NaN where failed), or
+            None when not known (a file written before maps kept it). Column k bounds
+            ``frequencies_hz[..., k]``; a tracked frequency has the bound of the sorted one
+            it is.
 
     """
 
@@ -103,6 +109,7 @@ class MapResult:
     pose: dict[str, float] = field(default_factory=dict)
     options: Options | None = None
     stiffness_frame: str | None = None
+    error_estimate: FloatArray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MapResult):
@@ -177,6 +184,10 @@ class MapResult:
             d["worst"] = {"index": list(wi), "pose": wp, "f1_hz": wf}
             mech = self.mechanisms[self.ok]
             d["mechanism_modes"] = {"min": int(mech.min()), "max": int(mech.max())}
+            if self.error_estimate is not None:
+                e = self.error_estimate[self.ok]
+                d["error_estimate_max"] = float(np.nanmax(e)) if np.any(np.isfinite(e)) \
+                    else None
             if self.stiffness is not None and np.any(np.isfinite(self.stiffness)):
                 d["stiffness"] = {"entry": self.stiffness_entry,
                                   "min": float(np.nanmin(self.stiffness)),
@@ -226,7 +237,8 @@ class MapResult:
 
         Dimensions: the grid's axes (coordinates: their values, with ``units`` "m" or "rad")
         and ``mode`` (1 = lowest). Variables (each with ``units`` and ``long_name``):
-        ``frequencies_hz`` and ``tracked_hz`` (axes..., mode) [Hz]; ``mac_min``,
+        ``frequencies_hz`` and ``tracked_hz`` (axes..., mode) [Hz], ``error_estimate``
+        (axes..., mode) [1] when known; ``mac_min``,
         ``mechanisms``, ``ok``, ``reason`` (the failure reason, "" where none) and, when
         mapped, ``stiffness`` [N/m or N m/rad] over the axes. ``attrs``: :meth:`attrs`
         (so ``to_netcdf`` works).
@@ -256,6 +268,10 @@ class MapResult:
             "tracked_hz": (dims + (MODE,), self.tracked_hz,
                            {"units": "Hz", "long_name": "natural frequency followed by mode "
                                                         "shape (MAC) across the grid"}),
+            **({} if self.error_estimate is None else {"error_estimate": (
+                dims + (MODE,), self.error_estimate,
+                {"units": "1", "long_name": "bound on the relative error of frequencies_hz "
+                                            "against the full mesh"})}),
             "mac_min": (dims, self.mac_min,
                         {"units": "1", "long_name": "smallest MAC of the mode tracking"}),
             "mechanisms": (dims, self.mechanisms,
@@ -278,10 +294,11 @@ class MapResult:
         Args:
             layout: ``"wide"``: one row per pose in grid order (the rows of a CSV map),
                 indexed by the axes (a MultiIndex for two axes or more), columns ``f1_hz``
-                ... ``f{n}_hz``, ``tracked1_hz`` ... [Hz], ``mac_min``, ``mechanisms``,
-                ``stiffness`` (when mapped), ``ok``, ``reason``. ``"long"``: one row per pose
-                and mode, indexed by the axes and ``mode`` (1 = lowest), columns
-                ``frequencies_hz``, ``tracked_hz`` [Hz].
+                ... ``f{n}_hz``, ``tracked1_hz`` ... [Hz], ``error1`` ... ``error{n}``
+                (when known), ``mac_min``, ``mechanisms``, ``stiffness`` (when mapped),
+                ``ok``, ``reason``. ``"long"``: one row per pose and mode, indexed by the
+                axes and ``mode`` (1 = lowest), columns ``frequencies_hz``, ``tracked_hz``
+                [Hz], ``error_estimate`` (when known).
 
         Raises:
             MissingExtraError: pandas is not installed.
@@ -304,6 +321,8 @@ class MapResult:
             index = pd.MultiIndex.from_arrays(levels, names=[*self.axes, MODE])
             cols: dict[str, Any] = {"frequencies_hz": self.frequencies_hz.reshape(-1),
                                     "tracked_hz": self.tracked_hz.reshape(-1)}
+            if self.error_estimate is not None:
+                cols["error_estimate"] = self.error_estimate.reshape(-1)
         else:
             index = (pd.Index(grid[0], name=self.axes[0]) if len(grid) == 1
                      else pd.MultiIndex.from_arrays(grid, names=list(self.axes)))
@@ -311,6 +330,9 @@ class MapResult:
             t = self.tracked_hz.reshape(size, self.n)
             cols = {f"f{k + 1}_hz": f[:, k] for k in range(self.n)}
             cols.update({f"tracked{k + 1}_hz": t[:, k] for k in range(self.n)})
+            if self.error_estimate is not None:
+                e = self.error_estimate.reshape(size, self.n)
+                cols.update({f"error{k + 1}": e[:, k] for k in range(self.n)})
             cols.update(mac_min=self.mac_min.ravel(), mechanisms=self.mechanisms.ravel())
             if self.stiffness is not None:
                 cols["stiffness"] = self.stiffness.ravel()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+import logging
 import math
 import os
 import time
@@ -26,6 +27,7 @@ from pinflex.maps.files import (
     MapArrays,
     cell,
     columns,
+    csv_layout,
     header_line,
     not_a_map,
     read_csv,
@@ -33,6 +35,8 @@ from pinflex.maps.files import (
     row_index,
 )
 from pinflex.maps.tracking import ModeTracker
+
+log = logging.getLogger(__name__)
 
 
 @contextlib.contextmanager
@@ -56,6 +60,7 @@ class _Store:
         self.header = header
         self.arrays = arrays
         self.shape = arrays.shape
+        self.estimates = True  # the file keeps the error estimates (not one written before)
 
     def load(self) -> tuple[dict[int, dict[str, Any]], dict[str, Any] | None]:
         """Rows already stored (flat index -> record) and the saved tracker memory."""
@@ -112,13 +117,19 @@ class _CsvStore(_Store):
             return {}, None
         header, names, found, cut = read_csv(self.path)
         self._check(header)
-        if names != self.columns:
+        axes = list(self.header["axes"])
+        estimates = csv_layout(names, axes, int(self.header["n"]))
+        if estimates is None:
             raise not_a_map(self.path)
+        if not estimates:  # written before maps kept the error estimates: go on in its form
+            log.warning("%s: written without the error estimates (an older pinflex): the "
+                        "poses added now are written without them too", self.path)
+            self.columns = columns(axes, int(self.header["n"]), estimates=False)
+            self.estimates = False
         if cut:  # interrupted in the middle of a row: drop it
             text = self.path.read_bytes().decode("utf-8")
             with writing(self.path):
                 self.path.write_text(text[: text.rfind("\n") + 1])
-        axes = list(self.header["axes"])
         rows = {row_index(self.path, r, axes, self.shape, k + 3): r
                 for k, r in enumerate(found)}
         state = None
@@ -194,6 +205,8 @@ class _NpzStore(_Store):
                 rows[int(flat)] = {
                     **{f"f{k + 1}_hz": z["frequencies_hz"][idx][k] for k in range(n)},
                     **{f"tracked{k + 1}_hz": z["tracked_hz"][idx][k] for k in range(n)},
+                    **({f"error{k + 1}": z["error_estimate"][idx][k] for k in range(n)}
+                       if "error_estimate" in z else {}),
                     "mac_min": z["mac_min"][idx], "mechanisms": z["mechanisms"][idx],
                     "stiffness": z["stiffness"][idx] if "stiffness" in z else math.nan,
                     "status": "ok" if z["ok"][idx] else "failed",
