@@ -23,7 +23,8 @@ Two one-offs are told apart: in this process (``pinflex.load`` + ``pinflex.modes
 building and solving the OpenSees model, both with their modules imported: a notebook or
 a script that analyses once), and in a new process each (``pinflex modes`` as a shell
 command against a new ``python`` running the OpenSees model: interpreter start and
-imports included, what a CLI user waits for).
+imports included, what a CLI user waits for), the latter both as the first command on a
+robot and as a command run again (pinflex then reads the URDF facts it cached on disk).
 
 Timings are best of ``--repeat`` runs (the machine is shared: noisy).
 
@@ -84,9 +85,10 @@ def paired(fa: Callable[[], object], fb: Callable[[], object], repeat: int
     return min(ta), min(tb)
 
 
-def run_process(argv: list[str]) -> None:
+def run_process(argv: list[str], env: dict[str, str] | None = None) -> None:
     """Run a command to its end (its output discarded); a failure stops the benchmark."""
-    proc = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          env=env)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}): {proc.stderr[-500:]}")
 
@@ -94,25 +96,42 @@ def run_process(argv: list[str]) -> None:
 def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
     """The one-off as a shell command: a new Python process each, imports included.
 
-    pinflex: ``python -m pinflex modes PKG -n 10 --json`` (the ``pinflex`` command). OpenSees:
-    a new ``python -c`` that imports tests/opensees_models.py and builds and solves the same
-    mesh. Run in turn, best of ``repeat``. Also timed: a process that only imports numpy,
-    scipy.linalg and pinocchio (what pinflex cannot start without), and the same with
-    yourdfpy (pinflex's URDF reader; it imports trimesh).
+    pinflex: ``python -m pinflex modes PKG -n 10 --json`` (the ``pinflex`` command), twice:
+    as the first command on this robot (an empty URDF cache, new for each run: the URDF is
+    read with yourdfpy, which imports trimesh) and as a command run again (the URDF facts
+    from the cache the first run wrote: :mod:`pinflex.io.urdf_cache`). OpenSees: a new
+    ``python -c`` that imports tests/opensees_models.py and builds and solves the same mesh
+    (it keeps nothing between runs). Run in turn, best of ``repeat``. Also timed: a process
+    that only imports numpy, scipy.linalg and pinocchio (what pinflex cannot start
+    without), and the same with yourdfpy.
     """
     py = sys.executable
     tests = str(ROOT / "tests")
-    t_pf, t_os = paired(
-        lambda: run_process([py, "-m", "pinflex", "modes", str(pkg), "-n", str(N), "--json"]),
-        lambda: run_process([py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
-                                       f"import opensees_models as om; om.{opensees_call}"]),
-        repeat)
+    cmd = [py, "-m", "pinflex", "modes", str(pkg), "-n", str(N), "--json"]
+    with tempfile.TemporaryDirectory() as tmp:
+        def cold() -> None:
+            shutil.rmtree(Path(tmp) / "cold", ignore_errors=True)
+            run_process(cmd, {**os.environ, "PINFLEX_CACHE_DIR": str(Path(tmp) / "cold")})
+
+        warm_env = {**os.environ, "PINFLEX_CACHE_DIR": str(Path(tmp) / "warm")}
+        run_process(cmd, warm_env)  # writes the facts the runs timed read
+        t_pf, t_os = paired(
+            cold,
+            lambda: run_process([py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
+                                           f"import opensees_models as om; om.{opensees_call}"]),
+            repeat)
+        t_again, t_os2 = paired(lambda: run_process(cmd, warm_env),
+                                lambda: run_process([py, "-c", f"import sys; sys.path.insert("
+                                                     f"0, {tests!r}); import opensees_models "
+                                                     f"as om; om.{opensees_call}"]), repeat)
+    t_os = min(t_os, t_os2)
     base = "import numpy, scipy.linalg, pinocchio"
     t_base, t_urdf = paired(lambda: run_process([py, "-c", base]),
                             lambda: run_process([py, "-c", base + ", yourdfpy"]), repeat)
     return (f"  one-off in a new process (a shell command, interpreter and imports included): "
-            f"pinflex modes --json {t_pf:.2f} s, OpenSees script {t_os:.2f} s -> "
-            f"{t_os / t_pf:.2g}x; a process importing numpy, scipy.linalg and pinocchio "
+            f"pinflex modes --json first on this robot {t_pf:.2f} s, run again (URDF facts "
+            f"cached) {t_again:.2f} s; OpenSees script {t_os:.2f} s -> {t_os / t_pf:.2g}x, "
+            f"{t_os / t_again:.2g}x; a process importing numpy, scipy.linalg and pinocchio "
             f"{t_base:.2f} s, with yourdfpy {t_urdf:.2f} s")
 
 

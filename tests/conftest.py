@@ -62,6 +62,15 @@ def require(what: str | Path, *, program: bool = False, module_level: bool = Fal
     return found
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _urdf_cache(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """The suite keeps URDF facts in its own cache directory (its child processes too),
+    never in the user's; every test that loads a URDF twice reads it from there."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PINFLEX_CACHE_DIR", str(tmp_path_factory.mktemp("urdf-cache")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def robots_dir() -> Path:
     return ROBOTS

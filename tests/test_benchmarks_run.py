@@ -42,7 +42,8 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
     assert len(devs) == 2 and all(float(d) <= 5e-4 for d in devs)
     # both one-offs are printed: in this process, and as a shell command in a new one
     assert out.count("one-off in this process") == 2
-    assert len(re.findall(r"one-off in a new process .*: pinflex modes --json [0-9.]+ s, "
+    assert len(re.findall(r"one-off in a new process .*: pinflex modes --json first on this "
+                          r"robot [0-9.]+ s, run again \(URDF facts cached\) [0-9.]+ s; "
                           r"OpenSees script [0-9.]+ s", out)) == 2
 
 

@@ -18,7 +18,8 @@ import pinocchio as pin
 from pinflex.core.cache import BoundedCache
 from pinflex.errors import ConfigError, InputFileError, ModelError
 from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
-from pinflex.io.urdf import UrdfInfo, read_urdf
+from pinflex.io.urdf import UrdfInfo
+from pinflex.io.urdf_cache import read_urdf_cached
 from pinflex.robot.quiet import build_model
 from pinflex.robot.sizes import check_links
 
@@ -171,7 +172,7 @@ def load(
         Path(flex) if isinstance(flex, (str, Path)) else flex,
     )
     extra = ([package_dir] if isinstance(package_dir, (str, Path)) else list(package_dir or []))
-    info = read_urdf(urdf_path, pkg, extra)
+    info = read_urdf_cached(urdf_path, pkg, extra)  # on disk between runs (see there)
     check_links(len(info.links), str(urdf_path))  # before Pinocchio allocates the model
     fx = read_flex(flex_src)
     cl = read_closures(cl_path) if given is None else Closures((), tuple(fx.actuators), {},
