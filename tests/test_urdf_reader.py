@@ -133,6 +133,18 @@ def test_the_facts_read(tmp_path):
     assert j.lower == pytest.approx(-np.pi) and j.upper == pytest.approx(np.pi)
 
 
+@pytest.mark.parametrize("xyz", ["0 0 1e300", "0 0 1.7e308", "0 0 3e-200"])
+def test_huge_and_tiny_axes_keep_their_direction(tmp_path: Path, xyz: str) -> None:
+    """An axis is a direction: "0 0 1e300" is z. Its norm overflowed to inf before, and the
+    axis became 0 0 0 with no error (a mutation test's RuntimeWarning); a tiny one is zero."""
+    d = _package(tmp_path, '<axis xyz="0 0 1.0"/>', f'<axis xyz="{xyz}"/>')
+    if float(xyz.split()[2]) < 1e-12:
+        with pytest.raises(PinflexError, match="mot1.*axis.*zero"):
+            read_urdf(d / "robot.urdf")
+        return
+    np.testing.assert_array_equal(read_urdf(d / "robot.urdf").joints["mot1"].axis, [0, 0, 1])
+
+
 # ---------------------------------------------------------------- meshes stay inside
 
 

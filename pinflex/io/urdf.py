@@ -289,10 +289,12 @@ def _joint(j: Any, where: str) -> JointInfo:
     axis = None
     if j.type != "fixed":
         a = _finite(j.axis, (3,), where, "axis xyz")
-        n = float(np.linalg.norm(a))
-        if n <= 1e-12:
+        m = float(np.abs(a).max())
+        u = a / m if m > 0.0 else a  # scaled first: the norm of "1e300 0 0" does not overflow
+        n = float(np.linalg.norm(u))
+        if m * n <= 1e-12:
             raise ModelError(f"{where}: axis xyz {a.tolist()} is zero (give a direction)")
-        axis = a / n
+        axis = u / n
     lo = up = None
     if j.limit is not None and j.type in ("revolute", "prismatic"):
         for v, key in ((j.limit.lower, "lower"), (j.limit.upper, "upper")):
