@@ -193,6 +193,27 @@ def test_mjcf_top_level_body_placement_is_kept(tmp_path):
                                H[:3, :3] @ d0.oMf[fid].translation + H[:3, 3], atol=1e-12)
 
 
+@pytest.mark.parametrize("placement, words", [
+    ('quat="0 0 0 0"', "ground.*quat.*is zero"),
+    ('axisangle="0 0 0 30"', "ground.*axisangle axis.*is zero"),
+    ('quat="1 nan 0 0"', "ground.*quat.*not finite"),
+    ('pos="0 inf 0"', "ground.*pos.*not finite"),
+])
+def test_mjcf_placement_that_gives_no_rotation(tmp_path, placement, words):
+    """A zero quaternion or axis was normalised to NaN (a RuntimeWarning, then a NaN
+    placement); NaN and inf were read as numbers. Each is one line naming the body."""
+    xml = (MJCF / "robot.xml").read_text().replace(
+        '<body name="ground" pos="0 0 0">', f'<body name="ground" {placement}>')
+    tmp = tmp_path / "bad.xml"
+    tmp.write_text(xml)
+    with pytest.raises(pinflex.PinflexError, match=words) as err:
+        pinflex.load(tmp, flex=MJCF / "flex.toml")
+    assert "\n" not in str(err.value)
+    big = tmp_path / "big.xml"  # a huge quaternion is a direction like any other
+    big.write_text(xml.replace(placement, 'quat="1e300 0 0 0"'))
+    np.testing.assert_array_equal(read_mjcf(big).top_bodies["ground"][:3, :3], np.eye(3))
+
+
 def test_mjcf_on_the_command_line():
     out = subprocess.run(
         [sys.executable, "-m", "pinflex", "modes", str(MJCF / "robot.xml"), "--flex",

@@ -74,12 +74,27 @@ def _floats(text: str | None, n: int, default: tuple[float, ...], where: str) ->
         raise InputFileError(f"{where}: {text!r} is not a list of {n} numbers") from exc
     if vals.size != n:
         raise InputFileError(f"{where}: {text!r} is not a list of {n} numbers")
+    if not np.all(np.isfinite(vals)):
+        raise InputFileError(f"{where}: {text!r} is not finite (NaN or inf)")
     return vals
 
 
-def quat_matrix(q: FloatArray) -> FloatArray:
-    """Rotation matrix of a MuJoCo quaternion (w, x, y, z), normalised."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+def _unit(v: FloatArray, where: str) -> FloatArray:
+    """``v`` normalised (scaled first, so a huge one does not overflow); zero is an error."""
+    m = float(np.abs(v).max(initial=0.0))
+    if m <= 1e-300:
+        raise ModelError(f"{where} {np.asarray(v).tolist()} is zero: it gives no direction")
+    u = np.asarray(v, dtype=float) / m
+    return u / float(np.linalg.norm(u))
+
+
+def quat_matrix(q: FloatArray, where: str = "quat") -> FloatArray:
+    """Rotation matrix of a MuJoCo quaternion (w, x, y, z), normalised.
+
+    Raises:
+        ModelError: a zero quaternion, naming ``where``.
+    """
+    w, x, y, z = _unit(q, where)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -107,7 +122,8 @@ def _placement(el: ET.Element, radian: bool, seq: str, where: str) -> FloatArray
                              f"top-level body; use quat or euler, or wrap the robot in a body "
                              f"at the origin")
     if el.get("quat") is not None:
-        H[:3, :3] = quat_matrix(_floats(el.get("quat"), 4, (1, 0, 0, 0), f"{where} quat"))
+        H[:3, :3] = quat_matrix(_floats(el.get("quat"), 4, (1, 0, 0, 0), f"{where} quat"),
+                                f"{where} quat")
     elif el.get("euler") is not None:
         e = _floats(el.get("euler"), 3, (0, 0, 0), f"{where} euler") * unit
         R = np.eye(3)
@@ -117,7 +133,7 @@ def _placement(el: ET.Element, radian: bool, seq: str, where: str) -> FloatArray
         H[:3, :3] = R
     elif el.get("axisangle") is not None:
         v = _floats(el.get("axisangle"), 4, (0, 0, 1, 0), f"{where} axisangle")
-        u = v[:3] / np.linalg.norm(v[:3])
+        u = _unit(v[:3], f"{where} axisangle axis")
         ang = float(v[3]) * unit
         K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
         H[:3, :3] = np.eye(3) + math.sin(ang) * K + (1 - math.cos(ang)) * K @ K
@@ -166,7 +182,7 @@ def read_mjcf(path: Path) -> MjcfInfo:
                 v = _floats(el.get("relpose"), 7, (0, 0, 0, 1, 0, 0, 0), f"{where} relpose")
                 if np.any(v[3:] != 0.0):
                     rel = np.eye(4)
-                    rel[:3, :3] = quat_matrix(v[3:])
+                    rel[:3, :3] = quat_matrix(v[3:], f"{where} relpose quaternion")
                     rel[:3, 3] = v[:3]
             eqs.append(Equality("3d" if tag == "connect" else "6d", name, b1, b2, anchor, rel))
     act = []

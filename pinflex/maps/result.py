@@ -83,8 +83,8 @@ class MapResult:
             ``frequencies_hz`` against the full mesh as given (``ModalResult``'s
             ``error_estimate`` at that pose: 0 for the full mesh; NaN where failed), or
             None when not known (a file written before maps kept it). Column k bounds
-            ``frequencies_hz[..., k]``; a tracked frequency has the bound of the sorted one
-            it is.
+            ``frequencies_hz[..., k]``; a tracked frequency is one of its pose's sorted
+            ones, so ``error_estimate.max(axis=-1)`` bounds every frequency of a pose.
 
     """
 
