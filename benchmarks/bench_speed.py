@@ -296,15 +296,26 @@ def main() -> None:
               f"{t_os / t_lo:5.3g}x")
         stages(robot, ps, args.repeat)
 
-        # one-off: load + first modes (a new Robot: its caches empty)
+        # one-off: load + first modes (a new Robot: its caches empty), the URDF read as on
+        # a first run (the disk cache of URDF facts off); then with the facts cached
         def one_off(pkg: Path = pkg) -> None:
             pinflex.modes(pinflex.load(pkg), n=N)
 
+        saved = os.environ.get("PINFLEX_CACHE_DIR")
+        os.environ["PINFLEX_CACHE_DIR"] = "off"
         t_one, t_os1 = paired(one_off, lambda el=el, f=opensees: f(el), args.repeat)
+        os.environ["PINFLEX_CACHE_DIR"] = str(tmp / "urdf-cache")
+        one_off()  # writes the facts
+        t_cached = best(one_off, args.repeat)
+        if saved is None:
+            del os.environ["PINFLEX_CACHE_DIR"]
+        else:
+            os.environ["PINFLEX_CACHE_DIR"] = saved
         t_os = min(t_os, t_os1)
-        print(f"  one-off in this process (load + modes; imports done): pinflex "
-              f"{t_one * 1e3:7.2f} ms, OpenSees {t_os * 1e3:7.2f} ms -> {t_os / t_one:5.3g}x"
-              + target(name, "one-off", t_os / t_one))
+        print(f"  one-off in this process (load + modes; imports done; the URDF read, no "
+              f"cache): pinflex {t_one * 1e3:7.2f} ms, OpenSees {t_os * 1e3:7.2f} ms -> "
+              f"{t_os / t_one:5.3g}x" + target(name, "one-off", t_os / t_one)
+              + f"; with the URDF facts cached {t_cached * 1e3:.2f} ms")
         print(new_process(pkg, call.format(n=N, el=el), args.repeat))
         # map throughput, one process
         side = args.map_side
