@@ -47,6 +47,16 @@ def test_table_and_condensed() -> None:
     assert "condensed" in proc.stdout and "freq [Hz]" in proc.stdout
 
 
+def test_readme_output_is_what_the_command_prints() -> None:
+    """The README's "What it prints" block, stderr lines then stdout, byte for byte."""
+    text = (ROOT / "README.md").read_text()
+    block = text.split("$ pinflex modes 2prrr -n 4\n", 1)[1].split("```", 1)[0]
+    proc = cli("modes", "2prrr", "-n", "4")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr + proc.stdout == block
+    assert "of the full mesh as given" in proc.stdout  # the bound is in the table too
+
+
 def test_robots_listing() -> None:
     proc = cli("robots", cwd=Path("/"))
     assert proc.returncode == 0

@@ -365,6 +365,10 @@ def test_cli_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert png.stat().st_size > 10_000
     with np.load(out) as z:
         assert z["frequencies_hz"].shape == (3, 2, 3) and z["done"].all()
+        assert d["error_estimate_max"] == float(z["error_estimate"].max()) > 0
+    # the text summary states the bound too
+    assert map_main(["map", "2prrr", "--grid", "mot1=-0.2:0.2:3", "-n", "3"]) == 0
+    assert "error bound against the full mesh as given: at most" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("args, words", [

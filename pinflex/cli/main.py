@@ -123,6 +123,10 @@ def _table(res: ModalResult) -> str:
                      f"{top(res.kinetic_energy[i])}")
     if res.mechanisms:
         lines.append(f"{len(res.mechanisms)} zero-stiffness motion(s), not listed above")
+    bound = float(res.error_estimate.max(initial=0.0)) if res.error_estimate is not None else 0.0
+    if bound > 0.0:  # a reduced model (the full mesh's bound is 0)
+        lines.append(f"frequencies within {bound:.1e} (relative) of the full mesh as given; "
+                     f"per mode: --json")
     return "\n".join(lines)
 
 
