@@ -2,12 +2,12 @@
 
 Reading a URDF (:func:`pinflex.io.urdf.read_urdf`) imports yourdfpy, which imports trimesh,
 networkx and scipy.spatial: about half a second of every ``pinflex modes`` on a URDF
-package, against a few milliseconds for the facts themselves. :func:`read_urdf_cached`
-keeps the checked facts (:class:`~pinflex.io.urdf_info.UrdfInfo`) in a cache directory,
-one file per key. The key is a hash of everything the facts depend on: the URDF file's
-bytes and real path, the package roots meshes are looked up in (``ROS_PACKAGE_PATH``
-included), the sources of pinflex's reader and the installed yourdfpy. A file in the cache
-is used only if every mesh it names is still a file.
+package, against a few milliseconds for the facts themselves. :func:`read_urdf_cached` keeps
+the checked facts (:class:`~pinflex.io.urdf_info.UrdfInfo`) in a cache directory, one file
+per key. The key is a hash of everything the facts depend on: the URDF file's bytes, its
+path as given and its real path, the package roots meshes are looked up in
+(``ROS_PACKAGE_PATH`` included), the sources of pinflex's reader and the installed yourdfpy.
+A file in the cache is used only if every mesh it names is still a file.
 
 Not kept: a file that does not read (the error is raised at every run), and a read that
 logged a warning or left a mesh unresolved (so the warning is given at every run).
@@ -133,7 +133,8 @@ class _Warnings(logging.Handler):
 
 def _key(path: Path, data: bytes, roots: Sequence[Path]) -> str:
     h = hashlib.sha256(FORMAT)
-    h.update(f"{sys.version_info[:2]}\0{path.resolve()}\0".encode())
+    # the path as given too: the facts hold it (a relative one means another file elsewhere)
+    h.update(f"{sys.version_info[:2]}\0{path}\0{path.resolve()}\0".encode())
     h.update("\0".join(str(r) for r in roots).encode() + b"\0")
     h.update(hashlib.sha256(data).digest())
     here = Path(__file__).parent
