@@ -178,6 +178,17 @@ def test_default_directory_is_the_users_cache(monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     if sys.platform.startswith("linux"):
         assert cache_dir() == tmp_path / "pinflex"
+    # no home directory (a bare container): no cache, the URDF read as without one
+    monkeypatch.delenv("XDG_CACHE_HOME")
+
+    def no_home() -> Path:
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.setattr(Path, "home", staticmethod(no_home))
+    if not sys.platform.startswith("win"):
+        assert cache_dir() is None
+        urdf = _fivebar(tmp_path) / "robot.urdf"
+        assert _same(read_urdf_cached(urdf), read_urdf(urdf))
 
 
 def test_the_cache_keeps_the_newest_files(cache: Path, tmp_path: Path) -> None:

@@ -66,17 +66,26 @@ _ALLOWED = frozenset({
 
 
 def cache_dir() -> Path | None:
-    """The cache directory, or None when turned off (``PINFLEX_CACHE_DIR=off``)."""
+    """The cache directory, or None (no cache).
+
+    None when turned off (``PINFLEX_CACHE_DIR=off``), or when there is no home directory to
+    put it in (logged at INFO).
+    """
     env = os.environ.get("PINFLEX_CACHE_DIR")
-    if env is not None:
-        return None if env.strip().lower() in OFF else Path(env).expanduser()
-    if sys.platform == "win32":
-        base = os.environ.get("LOCALAPPDATA")
-        return Path(base) / "pinflex" / "Cache" if base else None
-    if sys.platform == "darwin":
-        return Path.home() / "Library" / "Caches" / "pinflex"
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "pinflex"
+    try:
+        if env is not None:
+            return None if env.strip().lower() in OFF else Path(env).expanduser()
+        if sys.platform == "win32":
+            base = os.environ.get("LOCALAPPDATA")
+            return Path(base) / "pinflex" / "Cache" if base else None
+        if sys.platform == "darwin":
+            return Path.home() / "Library" / "Caches" / "pinflex"
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        return (Path(xdg) if xdg else Path.home() / ".cache") / "pinflex"
+    except RuntimeError as exc:  # pathlib: "Could not determine home directory"
+        log.info("no URDF cache (%s): the URDF is read at every run; set PINFLEX_CACHE_DIR "
+                 "to a directory", exc)
+        return None
 
 
 def read_urdf_cached(path: Path, package_dir: Path | None = None,
