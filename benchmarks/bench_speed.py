@@ -233,7 +233,7 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
                 t3 = time.perf_counter()
                 a = assemble(a.structure, plans=robot.cache)  # the structure it solved
                 t4 = time.perf_counter()
-                modal_solve(a.K, a.M, N, a.mechanisms)
+                modal_solve(a.K, a.M, N, a.mechanisms, check_symmetric=False)  # as solve_structure
                 t5 = time.perf_counter()
                 sums[r] += np.diff([t0, t1, t2, t3, t4, t5])
                 dofs.add(a.n)
