@@ -57,7 +57,8 @@ def _fivebar(tmp_path: Path) -> Path:
     return d
 
 
-def test_facts_from_the_cache_are_the_readers(cache: Path, tmp_path: Path) -> None:
+def test_facts_from_the_cache_are_the_readers(cache: Path, tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
     pkg = _fivebar(tmp_path)
     urdf = pkg / "robot.urdf"
     first = read_urdf_cached(urdf)
@@ -66,7 +67,7 @@ def test_facts_from_the_cache_are_the_readers(cache: Path, tmp_path: Path) -> No
     assert _same(again, first) and _same(again, read_urdf(urdf))
     # the analysis is the same number for number
     a = pinflex.modes(pinflex.load(pkg), n=4).frequencies_hz
-    os.environ["PINFLEX_CACHE_DIR"] = "off"
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", "off")
     b = pinflex.modes(pinflex.load(pkg), n=4).frequencies_hz
     np.testing.assert_array_equal(a, b)
 
