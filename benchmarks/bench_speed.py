@@ -108,6 +108,8 @@ def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
     py = sys.executable
     tests = str(ROOT / "tests")
     cmd = [py, "-m", "pinflex", "modes", str(pkg), "-n", str(N), "--json"]
+    script = [py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
+                        f"import opensees_models as om; om.{opensees_call}"]
     with tempfile.TemporaryDirectory() as tmp:
         def cold() -> None:
             shutil.rmtree(Path(tmp) / "cold", ignore_errors=True)
@@ -115,15 +117,9 @@ def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
 
         warm_env = {**os.environ, "PINFLEX_CACHE_DIR": str(Path(tmp) / "warm")}
         run_process(cmd, warm_env)  # writes the facts the runs timed read
-        t_pf, t_os = paired(
-            cold,
-            lambda: run_process([py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
-                                           f"import opensees_models as om; om.{opensees_call}"]),
-            repeat)
+        t_pf, t_os = paired(cold, lambda: run_process(script), repeat)
         t_again, t_os2 = paired(lambda: run_process(cmd, warm_env),
-                                lambda: run_process([py, "-c", f"import sys; sys.path.insert("
-                                                     f"0, {tests!r}); import opensees_models "
-                                                     f"as om; om.{opensees_call}"]), repeat)
+                                lambda: run_process(script), repeat)
     t_os = min(t_os, t_os2)
     base = "import numpy, scipy.linalg, pinocchio"
     t_base, t_urdf = paired(lambda: run_process([py, "-c", base]),
