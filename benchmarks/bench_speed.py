@@ -5,10 +5,10 @@ The 6-UPS Stewart platform and the five-bar written as a user meshes them (flex.
 ``elements = 10`` per leg tube, resp. 20 per link, in a temporary copy of the bundled
 package), first 10 modes, default options (automatic reduction). OpenSeesPy runs its
 independent models of the same robots (tests/opensees_models.py, elasticBeamColumn with
-consistent mass, ARPACK on its fastest correct system, ProfileSPD) on the same mesh, in
-this process. Accuracy of each side is against a converged reference: pinflex's exact
-continuous members (Wittrick-Williams), which agree with 64-element meshes to < 1e-6
-(tests/test_link_kinds.py).
+consistent mass, ARPACK on its fastest correct system, ProfileSPD) in this process, on the
+same mesh and at equal accuracy (below). Accuracy of each side is against a converged
+reference: pinflex's exact continuous members (Wittrick-Williams), which agree with
+64-element meshes to < 1e-6 (tests/test_link_kinds.py).
 
 What each side caches: pinflex's Robot keeps, between poses, each link's matrices in its
 own axes, their Craig-Bampton family (one per distinct link: equal links share it) and
@@ -18,6 +18,15 @@ kept between poses (a pose's answer is that of a fresh analysis), and the loop c
 is solved at every pose. OpenSees keeps nothing: its model is built and solved at each
 call (its geometry changes with the pose; the home pose is timed, the others cost the
 same). The stage breakdown calls the pipeline's public stages one by one.
+
+Equal accuracy. On the same mesh the two sides are not equally accurate: pinflex's default
+adds its reduction's error (bounded by ``tolerance``) to the mesh's, so OpenSees on the
+user's mesh is the more accurate answer. Two comparisons at equal accuracy are printed
+beside the same-mesh one, and the targets are judged on the first (issue 11 asks for the
+ratios "at equal accuracy"): OpenSees on its coarsest mesh that is at least as accurate as
+pinflex's default answer (fewest elements per link, each link meshed alike, searched from
+1 up to the user's count), and pinflex on the full mesh as given (``reduce=False``), as
+accurate as OpenSees on it.
 
 Two one-offs are told apart: in this process (``pinflex.load`` + ``pinflex.modes`` against
 building and solving the OpenSees model, both with their modules imported: a notebook or
@@ -93,7 +102,7 @@ def run_process(argv: list[str], env: dict[str, str] | None = None) -> None:
         raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}): {proc.stderr[-500:]}")
 
 
-def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
+def new_process(pkg: Path, opensees_call: str, repeat: int, equal_call: str) -> str:
     """The one-off as a shell command: a new Python process each, imports included.
 
     pinflex: ``python -m pinflex modes PKG -n 10 --json`` (the ``pinflex`` command), twice:
@@ -101,15 +110,18 @@ def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
     read with yourdfpy, which imports trimesh) and as a command run again (the URDF facts
     from the cache the first run wrote: :mod:`pinflex.io.urdf_cache`). OpenSees: a new
     ``python -c`` that imports tests/opensees_models.py and builds and solves the same mesh
-    (it keeps nothing between runs). Run in turn, best of ``repeat``. Also timed: a process
-    that only imports numpy, scipy.linalg and pinocchio (what pinflex cannot start
-    without), and the same with yourdfpy.
+    (it keeps nothing between runs), on the user's mesh (``opensees_call``) and on its
+    mesh at pinflex's accuracy (``equal_call``). Run in turn, best of ``repeat``. Also
+    timed: a process that only imports numpy, scipy.linalg and pinocchio (what pinflex
+    cannot start without), and the same with yourdfpy.
     """
     py = sys.executable
     tests = str(ROOT / "tests")
     cmd = [py, "-m", "pinflex", "modes", str(pkg), "-n", str(N), "--json"]
-    script = [py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
-                        f"import opensees_models as om; om.{opensees_call}"]
+    def script(call: str) -> list[str]:
+        return [py, "-c", f"import sys; sys.path.insert(0, {tests!r}); "
+                          f"import opensees_models as om; om.{call}"]
+
     with tempfile.TemporaryDirectory() as tmp:
         def cold() -> None:
             shutil.rmtree(Path(tmp) / "cold", ignore_errors=True)
@@ -117,18 +129,18 @@ def new_process(pkg: Path, opensees_call: str, repeat: int) -> str:
 
         warm_env = {**os.environ, "PINFLEX_CACHE_DIR": str(Path(tmp) / "warm")}
         run_process(cmd, warm_env)  # writes the facts the runs timed read
-        t_pf, t_os = paired(cold, lambda: run_process(script), repeat)
-        t_again, t_os2 = paired(lambda: run_process(cmd, warm_env),
-                                lambda: run_process(script), repeat)
-    t_os = min(t_os, t_os2)
+        t_pf, t_os = paired(cold, lambda: run_process(script(opensees_call)), repeat)
+        t_again, t_eq = paired(lambda: run_process(cmd, warm_env),
+                               lambda: run_process(script(equal_call)), repeat)
     base = "import numpy, scipy.linalg, pinocchio"
     t_base, t_urdf = paired(lambda: run_process([py, "-c", base]),
                             lambda: run_process([py, "-c", base + ", yourdfpy"]), repeat)
     return (f"  one-off in a new process (a shell command, interpreter and imports included): "
             f"pinflex modes --json first on this robot {t_pf:.2f} s, run again (URDF facts "
-            f"cached) {t_again:.2f} s; OpenSees script {t_os:.2f} s -> {t_os / t_pf:.2g}x, "
-            f"{t_os / t_again:.2g}x; a process importing numpy, scipy.linalg and pinocchio "
-            f"{t_base:.2f} s, with yourdfpy {t_urdf:.2f} s")
+            f"cached) {t_again:.2f} s; OpenSees script, same mesh {t_os:.2f} s -> "
+            f"{t_os / t_pf:.2g}x, {t_os / t_again:.2g}x; at equal accuracy {t_eq:.2f} s -> "
+            f"{t_eq / t_pf:.2g}x, {t_eq / t_again:.2g}x; a process importing numpy, "
+            f"scipy.linalg and pinocchio {t_base:.2f} s, with yourdfpy {t_urdf:.2f} s")
 
 
 def user_copy(name: str, elements: int, where: Path) -> Path:
@@ -142,6 +154,18 @@ def user_copy(name: str, elements: int, where: Path) -> Path:
         text = text.replace("[defaults]\n", f"[defaults]\nelements = {elements}\n", 1)
     toml.write_text(text)
     return dest
+
+
+def coarsest_mesh(opensees: Callable[[int], np.ndarray], ref: np.ndarray, goal: float,
+                  most: int) -> tuple[int, float]:
+    """OpenSees' fewest elements per link (1 to ``most``) whose largest relative frequency
+    error against ``ref`` is at most ``goal``, and that error (``most`` if none is)."""
+    err = float("inf")
+    for el in range(1, most + 1):
+        err = float(np.max(np.abs(opensees(el) / ref - 1)))
+        if err <= goal:
+            return el, err
+    return most, err
 
 
 def machine() -> str:
@@ -193,7 +217,7 @@ def poses_fivebar(k: int) -> list[dict[str, float]]:
 
 TARGETS = {("stewart", "repeated"): 50.0, ("stewart", "one-off"): 5.0,
            ("stewart", "map"): 300.0, ("fivebar", "map"): 1000.0}
-"""Issue 11's targets: ratios to OpenSeesPy, map throughputs [poses/s]."""
+"""Issue 11's targets: ratios to OpenSeesPy at equal accuracy, map throughputs [poses/s]."""
 
 
 def target(name: str, what: str, value: float) -> str:
@@ -268,6 +292,10 @@ def main() -> None:
               f"(stated bound vs its full mesh {res.error_estimate.max():.1e}; full mesh "
               f"{err_full:.1e}), OpenSees same mesh {err_os:.1e}")
         print(f"  DOFs: pinflex default {res.dofs} (full mesh {full.dofs})")
+        el_eq, err_eq = coarsest_mesh(opensees, ref, err_pf, el)
+        print(f"  equal accuracy: OpenSees needs {el_eq} elements per link to be as accurate as "
+              f"pinflex's default (error {err_eq:.1e} <= {err_pf:.1e}); pinflex's full mesh "
+              f"({err_full:.1e}) is as accurate as OpenSees on the same mesh ({err_os:.1e})")
         # repeated poses of a loaded robot
         an = pinflex.Analyzer(robot, n=N)
         ps = poses(15)
@@ -278,18 +306,35 @@ def main() -> None:
                 an.modes(p)
 
         t_pf, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
-        t_pf /= len(ps)
-        print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose, OpenSees "
-              f"{t_os * 1e3:7.2f} ms/pose -> {t_os / t_pf:5.3g}x" + target(name, "repeated",
-                                                                        t_os / t_pf))
+        t_pf2, t_eq = paired(sweep, lambda el=el_eq, f=opensees: f(el), args.repeat)
+        t_pf = min(t_pf, t_pf2) / len(ps)
+        print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose; OpenSees at equal accuracy "
+              f"({el_eq} elements) {t_eq * 1e3:7.2f} ms/pose -> {t_eq / t_pf:5.3g}x"
+              + target(name, "repeated", t_eq / t_pf)
+              + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_pf:.3g}x")
+        whole = pinflex.Analyzer(robot, n=N, reduce=False)
+        whole.modes(ps[0])
+        t_full, t_os2 = paired(lambda an=whole, ps=ps: [an.modes(p) for p in ps],
+                               lambda el=el, f=opensees: f(el), args.repeat)
+        t_full /= len(ps)
+        t_os = min(t_os, t_os2)
+        print(f"  repeated poses, the full mesh as given (reduce=False, {full.dofs} DOFs, as "
+              f"accurate as OpenSees on it): pinflex {t_full * 1e3:7.2f} ms/pose -> "
+              f"{t_os / t_full:5.3g}x")
         loose = pinflex.Analyzer(robot, n=N, options=pinflex.Options(tolerance=1e-3))
         lres = loose.modes(ps[0])
         full0 = pinflex.modes(robot, ps[0], n=N, reduce=False).frequencies_hz
-        t_lo = best(lambda an=loose, ps=ps: [an.modes(p) for p in ps], args.repeat) / len(ps)
+        err_lo = float(np.max(np.abs(pinflex.modes(robot, n=N, tolerance=1e-3).frequencies_hz
+                                     / ref - 1)))
+        el_lo, _ = coarsest_mesh(opensees, ref, err_lo, el)
+        t_lo, t_os_lo = paired(lambda an=loose, ps=ps: [an.modes(p) for p in ps],
+                               lambda el=el_lo, f=opensees: f(el), args.repeat)
+        t_lo /= len(ps)
         print(f"  repeated poses, tolerance=1e-3: pinflex {t_lo * 1e3:7.2f} ms/pose on "
               f"{lres.dofs} DOFs (bound {lres.error_estimate.max():.1e}, error vs its full "
-              f"mesh {np.max(np.abs(lres.frequencies_hz / full0 - 1)):.1e}) -> "
-              f"{t_os / t_lo:5.3g}x")
+              f"mesh {np.max(np.abs(lres.frequencies_hz / full0 - 1)):.1e}, vs converged "
+              f"{err_lo:.1e}); OpenSees as accurate ({el_lo} elements) {t_os_lo * 1e3:.2f} "
+              f"ms/pose -> {t_os_lo / t_lo:5.3g}x")
         stages(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty), the URDF read as on
@@ -299,7 +344,7 @@ def main() -> None:
 
         saved = os.environ.get("PINFLEX_CACHE_DIR")
         os.environ["PINFLEX_CACHE_DIR"] = "off"
-        t_one, t_os1 = paired(one_off, lambda el=el, f=opensees: f(el), args.repeat)
+        t_one, t_eq1 = paired(one_off, lambda el=el_eq, f=opensees: f(el), args.repeat)
         os.environ["PINFLEX_CACHE_DIR"] = str(tmp / "urdf-cache")
         one_off()  # writes the facts
         t_cached = best(one_off, args.repeat)
@@ -307,12 +352,15 @@ def main() -> None:
             del os.environ["PINFLEX_CACHE_DIR"]
         else:
             os.environ["PINFLEX_CACHE_DIR"] = saved
-        t_os = min(t_os, t_os1)
+        t_eq = min(t_eq, t_eq1)
         print(f"  one-off in this process (load + modes; imports done; the URDF read, no "
-              f"cache): pinflex {t_one * 1e3:7.2f} ms, OpenSees {t_os * 1e3:7.2f} ms -> "
-              f"{t_os / t_one:5.3g}x" + target(name, "one-off", t_os / t_one)
-              + f"; with the URDF facts cached {t_cached * 1e3:.2f} ms")
-        print(new_process(pkg, call.format(n=N, el=el), args.repeat))
+              f"cache): pinflex {t_one * 1e3:7.2f} ms; OpenSees at equal accuracy "
+              f"{t_eq * 1e3:7.2f} ms -> {t_eq / t_one:5.3g}x" + target(name, "one-off",
+                                                                     t_eq / t_one)
+              + f"; OpenSees on the same mesh -> {t_os / t_one:.3g}x; with the URDF facts "
+              f"cached {t_cached * 1e3:.2f} ms")
+        print(new_process(pkg, call.format(n=N, el=el), args.repeat,
+                          call.format(n=N, el=el_eq)))
         # map throughput, one process
         side = args.map_side
         if name == "stewart":
@@ -341,8 +389,9 @@ def main() -> None:
         print(f"  map ({side}x{side} poses, 6 modes, 1 process, default options, best of "
               f"{rounds} after a first map at {rate_first:.1f} poses/s): pinflex "
               f"{rate:7.1f} poses/s ({rate_plain:.1f} without mode tracking; max deviation "
-              f"from the full mesh {dev:.1e}); OpenSees {1 / t_os:7.1f} poses/s -> "
-              f"{rate * t_os:5.3g}x" + target(name, "map", rate))
+              f"from the full mesh {dev:.1e}); OpenSees at equal accuracy ({el_eq} "
+              f"elements) {1 / t_eq:7.1f} poses/s -> {rate * t_eq:5.3g}x (on the same mesh "
+              f"{1 / t_os:.1f} poses/s)" + target(name, "map", rate))
     shutil.rmtree(tmp, ignore_errors=True)
 
 

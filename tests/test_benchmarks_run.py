@@ -44,7 +44,15 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
     assert out.count("one-off in this process") == 2
     assert len(re.findall(r"one-off in a new process .*: pinflex modes --json first on this "
                           r"robot [0-9.]+ s, run again \(URDF facts cached\) [0-9.]+ s; "
-                          r"OpenSees script [0-9.]+ s", out)) == 2
+                          r"OpenSees script, same mesh [0-9.]+ s .*; at equal accuracy "
+                          r"[0-9.]+ s", out)) == 2
+    # the ratios are at equal accuracy: OpenSees on a mesh at least as accurate as pinflex
+    eq = re.findall(r"OpenSees needs (\d+) elements per link to be as accurate as pinflex's "
+                    r"default \(error ([0-9.e+-]+) <= ([0-9.e+-]+)\)", out)
+    assert len(eq) == 2
+    for (_, os_err, pf_err), (err, _) in zip(eq, acc, strict=True):
+        assert float(os_err) <= float(err) and pf_err == err
+    assert out.count("OpenSees at equal accuracy") == 6  # repeated, one-off, map; each robot
 
 
 def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:
@@ -52,6 +60,15 @@ def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:
     default = [line for line in out.splitlines() if line.strip().startswith("default")]
     assert len(default) == 4
     assert all("(within 5e-04)" in line for line in default), out
+
+
+def test_study_residual_modes_runs_and_residual_vectors_help() -> None:
+    # benchmarks/study_residual_modes.py: at every k, adding all 12 residual vectors per link
+    # brings the frequencies closer to the full mesh than the modes alone
+    out = _run("benchmarks/study_residual_modes.py")
+    rows = re.findall(r"k=\s*\d+: CB ([0-9.e+-]+) .*\+X12 ([0-9.e+-]+)", out)
+    assert len(rows) == 6, out
+    assert all(float(x) < float(cb) for cb, x in rows)
 
 
 @pytest.mark.parametrize("args", [("benchmarks/bench_stewart.py", "--repeat", "1"),
