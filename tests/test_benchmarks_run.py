@@ -64,11 +64,14 @@ def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:
 
 def test_study_residual_modes_runs_and_residual_vectors_help() -> None:
     # benchmarks/study_residual_modes.py: at every k, adding all 12 residual vectors per link
-    # brings the frequencies closer to the full mesh than the modes alone
+    # brings the frequencies closer to the full mesh than the modes alone (4e-6 to 3e-4 for
+    # the modes alone, 4e-12 to 1e-9 with them, on the development machine)
     out = _run("benchmarks/study_residual_modes.py")
     rows = re.findall(r"k=\s*\d+: CB ([0-9.e+-]+) .*\+X12 ([0-9.e+-]+)", out)
     assert len(rows) == 6, out
     assert all(float(x) < float(cb) for cb, x in rows)
+    # and the residual-vector error bound it checks holds for every mode of both robots
+    assert len(re.findall(r"bound [0-9.e+-]+ >= deviation [0-9.e+-]+: every mode", out)) == 2
 
 
 @pytest.mark.parametrize("args", [("benchmarks/bench_stewart.py", "--repeat", "1"),
