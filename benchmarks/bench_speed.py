@@ -293,9 +293,12 @@ def main() -> None:
               f"{err_full:.1e}), OpenSees same mesh {err_os:.1e}")
         print(f"  DOFs: pinflex default {res.dofs} (full mesh {full.dofs})")
         el_eq, err_eq = coarsest_mesh(opensees, ref, err_pf, el)
-        print(f"  equal accuracy: OpenSees needs {el_eq} elements per link to be as accurate as "
-              f"pinflex's default (error {err_eq:.1e} <= {err_pf:.1e}); pinflex's full mesh "
-              f"({err_full:.1e}) is as accurate as OpenSees on the same mesh ({err_os:.1e})")
+        found = (f"OpenSees needs {el_eq} elements per link to be as accurate as pinflex's "
+                 f"default (error {err_eq:.1e} <= {err_pf:.1e})" if err_eq <= err_pf else
+                 f"no OpenSees mesh up to {el} elements per link is as accurate as pinflex's "
+                 f"default (error {err_eq:.1e} > {err_pf:.1e}): the ratios below favour it")
+        print(f"  equal accuracy: {found}; pinflex's full mesh {err_full:.1e}, OpenSees on the "
+              f"same mesh {err_os:.1e}")
         # repeated poses of a loaded robot
         an = pinflex.Analyzer(robot, n=N)
         ps = poses(15)
@@ -318,23 +321,23 @@ def main() -> None:
                                lambda el=el, f=opensees: f(el), args.repeat)
         t_full /= len(ps)
         t_os = min(t_os, t_os2)
-        print(f"  repeated poses, the full mesh as given (reduce=False, {full.dofs} DOFs, as "
-              f"accurate as OpenSees on it): pinflex {t_full * 1e3:7.2f} ms/pose -> "
-              f"{t_os / t_full:5.3g}x")
+        print(f"  repeated poses, the full mesh as given (reduce=False, {full.dofs} DOFs, error "
+              f"{err_full:.1e}; OpenSees on it {err_os:.1e}): pinflex {t_full * 1e3:7.2f} "
+              f"ms/pose -> {t_os / t_full:5.3g}x")
         loose = pinflex.Analyzer(robot, n=N, options=pinflex.Options(tolerance=1e-3))
         lres = loose.modes(ps[0])
         full0 = pinflex.modes(robot, ps[0], n=N, reduce=False).frequencies_hz
         err_lo = float(np.max(np.abs(pinflex.modes(robot, n=N, tolerance=1e-3).frequencies_hz
                                      / ref - 1)))
-        el_lo, _ = coarsest_mesh(opensees, ref, err_lo, el)
+        el_lo, err_os_lo = coarsest_mesh(opensees, ref, err_lo, el)
         t_lo, t_os_lo = paired(lambda an=loose, ps=ps: [an.modes(p) for p in ps],
                                lambda el=el_lo, f=opensees: f(el), args.repeat)
         t_lo /= len(ps)
         print(f"  repeated poses, tolerance=1e-3: pinflex {t_lo * 1e3:7.2f} ms/pose on "
               f"{lres.dofs} DOFs (bound {lres.error_estimate.max():.1e}, error vs its full "
               f"mesh {np.max(np.abs(lres.frequencies_hz / full0 - 1)):.1e}, vs converged "
-              f"{err_lo:.1e}); OpenSees as accurate ({el_lo} elements) {t_os_lo * 1e3:.2f} "
-              f"ms/pose -> {t_os_lo / t_lo:5.3g}x")
+              f"{err_lo:.1e}); OpenSees' coarsest mesh as accurate ({el_lo} elements, "
+              f"{err_os_lo:.1e}) {t_os_lo * 1e3:.2f} ms/pose -> {t_os_lo / t_lo:5.3g}x")
         stages(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty), the URDF read as on
