@@ -230,7 +230,9 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
             ) -> Mapping[str, int] | None:
     """Modes per reduced link for the first trial of the automatic reduction (cached).
 
-    Predicted by the error bound from one solve at the robot's reference pose
+    A :class:`~pinflex.core.autoreduce.Sizing`: {link: modes}, and the links that keep
+    residual vectors with their models (made here, once). Predicted by the error bound from
+    one solve at the robot's reference pose
     (flex.toml's ``analysis.pose``, else the actuated joints at 0), every fixed-interface
     mode of the first :data:`~pinflex.core.autoreduce.CAP` assembled. It depends on the
     robot and the options only, so a pose's answer does not depend on the poses analysed
@@ -263,7 +265,8 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
         robot.cache[key] = None
         return None
     a, eig, _ = solve_structure(s, n, opts, plan_cache=robot.cache)
-    sizing = link_sizing(a, eig, opts.tolerance)
+    # s's links carry their whole families: what residual vectors are made from
+    sizing = link_sizing(a, eig, opts.tolerance, {b.name: b for b in s.beams})
     log.debug("automatic reduction: first trial %s link modes", sizing)
     robot.cache[key] = sizing
     return sizing

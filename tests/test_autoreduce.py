@@ -127,3 +127,73 @@ def test_truncation_memo_shares_equal_links_family_with_the_same_numbers() -> No
             assert x.reduction.cut == y.reduction.cut
             assert np.array_equal(x.nodes, y.nodes)  # each link keeps its own placement
         assert len({id(b.reduction) for b in shared}) == 1
+
+
+def test_residual_model_is_the_galerkin_projection_on_its_vectors() -> None:
+    """pinflex.core.families.residual_model's matrices, made from the family's spectrum,
+    are the projection of the link's own mesh on [static modes, k modes, F_r B] built here
+    from K_ii solves: the same free-free spectrum (to 1e-9; the two routes differ by
+    round-off only). All 12 residual directions kept, so the subspace is not a choice."""
+    import scipy.linalg as sla
+
+    from pinflex.core.assembly.links import local_link_matrices
+    from pinflex.core.families import residual_directions, residual_model, with_residual
+    from pinflex.options import Options
+    from pinflex.robot.structure import structure_at
+
+    robot = pinflex.load("fivebar")
+    q = pinflex.solve_pose(robot).q
+    meshed = {b.name: b for b in structure_at(robot, q, Options(reduce=False)).beams}
+    for b in structure_at(robot, q, Options()).beams:
+        if b.reduction is None:
+            continue
+        K, M = local_link_matrices(meshed[b.name])
+        ends = [int(np.argmin(np.linalg.norm(meshed[b.name].nodes - p, axis=1)))
+                for p in b.nodes]
+        bd = np.array([6 * i + d for i in ends for d in range(6)])
+        it = np.setdiff1d(np.arange(K.shape[0]), bd)
+        Kii, Mii = K[np.ix_(it, it)], M[np.ix_(it, it)]
+        psi = -np.linalg.solve(Kii, K[np.ix_(it, bd)])
+        w2, phi = sla.eigh(Kii, Mii)
+        for k in (0, 2):
+            assert residual_directions(b, k) == 12
+            Bm = Mii @ psi + M[np.ix_(it, bd)]
+            X = np.linalg.solve(Kii, Bm) - phi[:, :k] @ ((phi[:, :k].T @ Bm) / w2[:k, None])
+            T = np.zeros((K.shape[0], 12 + k + 12))
+            T[bd, np.arange(12)] = 1.0
+            T[np.ix_(it, np.arange(12))] = psi
+            T[np.ix_(it, 12 + np.arange(k + 12))] = np.hstack([phi[:, :k], X])
+            ref = sla.eigh(T.T @ K @ T, T.T @ M @ T, eigvals_only=True)[6:]
+            model = residual_model(b, k, 12)
+            assert model is not None
+            link = with_residual(b, model)
+            assert link.n_internal == k + 12 and link.local_K is not None
+            got = sla.eigh(link.local_K, link.local_M, eigvals_only=True)[6:]
+            assert np.allclose(got, ref, rtol=1e-9)
+            # the shapes on the link's mesh (what the viewer draws) are those coordinates'
+            assert link.recovery is not None
+            R = link.recovery[1]
+            for A, Ar in ((K, link.local_K), (M, link.local_M)):
+                assert np.allclose(R.T @ A @ R, Ar, rtol=0, atol=1e-9 * np.abs(Ar).max())
+
+
+@pytest.mark.parametrize("name", ["stewart", "fivebar", "3t1r"])
+def test_residual_vectors_bound_holds_at_tight_tolerance(name: str) -> None:
+    """With tolerance=1e-6 the sizing keeps residual vectors (pinflex.core.autoreduce.Sizing)
+    and every mode, at two poses, is within its stated bound of the full mesh as given."""
+    from pinflex.analysis import reduction_sizing
+
+    robot = pinflex.load(name)
+    opts = pinflex.Options(tolerance=1e-6)
+    sizing = reduction_sizing(robot, 8, opts)
+    assert sizing is not None and sizing.residual  # type: ignore[attr-defined]
+    values = [0.0, 0.01] if name == "stewart" else [0.0, 0.1]
+    act = robot.actuated[0]
+    for v in values:
+        pose = {act: v}
+        auto = pinflex.modes(robot, pose, n=8, options=opts)
+        full = pinflex.modes(robot, pose, n=8, reduce=False)
+        err = np.abs(auto.frequencies_hz / full.frequencies_hz - 1)
+        assert np.all(err <= auto.error_estimate + 1e-12), (err, auto.error_estimate)
+        assert np.all(auto.error_estimate <= 1e-6)
+        assert auto.dofs < full.dofs

@@ -28,15 +28,24 @@ the bound is the reduction error of the link interiors only.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
-from dataclasses import replace
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field, replace
 from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from pinflex.core.assembly import Assembly
-from pinflex.core.families import family_size, n_boundary, truncate, whole_clusters
+from pinflex.core.families import (
+    ResidualModel,
+    family_size,
+    n_boundary,
+    residual_directions,
+    residual_model,
+    truncate,
+    whole_clusters,
+    with_residual,
+)
 from pinflex.core.solvers.modal import Eigen
 from pinflex.core.structure import Beam, LinkReduction, Structure, evolve
 
@@ -97,15 +106,33 @@ def _boundary_motions(a: Assembly, shapes: FloatArray
     return links, [flat[e - k : e] for k, e in zip(nbs, ends, strict=True)]
 
 
-def _forms(red: LinkReduction, U: FloatArray, L: int, k: int) -> tuple[FloatArray, float]:
+def _forms(red: LinkReduction, U: FloatArray, L: int, k: int,
+           residual: tuple[FloatArray, FloatArray] | None = None) -> tuple[FloatArray, float]:
     """(L, n) ``u^T E_k u`` of links of this family keeping its first ``k`` modes, and the cut.
 
     ``U``: (nb, L n) the boundary motions of L links of this family side by side (link
     after link, each its n columns): one product for all.
+
+    ``residual``: for links with residual vectors, (r, L n) their amplitudes ``zeta`` and
+    (L n,) each column's eigenvalue ``theta``. The interior residual is then, in the modal
+    basis, ``c_j (d - theta a / omega_j^2)`` on each mode ``j`` left out (``a = V zeta``,
+    ``d = a - theta u``), none on the modes kept (Galerkin), so its ``K_ii^-1`` norm is
+    ``d^T E d - 2 theta d^T E1 a + theta^2 a^T E2 a``; divided by ``theta^2`` it takes the
+    place of ``u^T E u`` (what it is with no residual vector, ``a = 0``).
     """
     c = red.C[:k] @ U  # (k, L n)
     q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
+    if residual is not None and red.V is not None:
+        Z, theta = residual
+        E = red.residual_form()
+        A = red.V @ Z
+        D = A - U * theta
+        f = (np.einsum("ij,ij->j", D, E @ D)
+             - 2.0 * theta * np.einsum("ij,ij->j", D, cast(FloatArray, red.E1) @ A)
+             + theta * theta * np.einsum("ij,ij->j", A, cast(FloatArray, red.E2) @ A))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = np.where(theta > 0.0, f / (theta * theta), q)
     return np.maximum(q, 0.0).reshape(L, -1), cut
 
 
@@ -162,7 +189,14 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
             U = sel.transpose(1, 0, 2).reshape(motions.shape[1], -1)
         else:
             U = np.stack([motions[i] for i in at], axis=1).reshape(motions[at[0]].shape[0], -1)
-        q, cut = _forms(red, U, len(at), k)
+        res = None
+        if red.V is not None:  # residual vectors: their amplitudes, link after link
+            nb, r = U.shape[0], red.V.shape[1]
+            offs = [a.layout.beam_offset[names[i]] + nb + k for i in at]
+            Z = np.asarray(a.T[np.concatenate([np.arange(o, o + r) for o in offs])] @ shapes)
+            res = (Z.reshape(len(at), r, n).transpose(1, 0, 2).reshape(r, -1),
+                   np.tile(theta, len(at)))
+        q, cut = _forms(red, U, len(at), k, res)
         qs = q.sum(axis=0)
         lin += qs
         gap = 1.0 - theta / cut
@@ -296,9 +330,11 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     sized = {b.name: b for b in s.beams if family_size(b)}
     ks = _whole(sized, {name: min(start.get(name, family_size(b)), family_size(b))
                         for name, b in sized.items()})
-    memo: dict[tuple[int, int], tuple[object, ...]] = {}  # equal links truncated once
-    st = evolve(s, beams=tuple(truncate(b, ks[b.name], memo) if b.name in ks else b
-                               for b in s.beams))
+    memo: dict[tuple[int, ...], tuple[object, ...]] = {}  # equal links truncated once
+    models = start.models if isinstance(start, Sizing) else {}
+    st = evolve(s, beams=tuple(
+        (with_residual(b, models[b.name]) if b.name in models
+         else truncate(b, ks[b.name], memo)) if b.name in ks else b for b in s.beams))
     a = assemble(st)
     eig = eigen(a, np.arange(a.n))
     est = error_estimates(a, eig.omega2, eig.shapes)
@@ -313,7 +349,66 @@ MARGIN = 0.5
 """Share of the tolerance a sizing aims at (room for the other poses of the robot)."""
 
 
-def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[str, int]:
+@dataclass(frozen=True, eq=False)
+class Sizing(Mapping[str, int]):
+    """Fixed-interface modes per reduced link (the mapping), and residual vectors per link.
+
+    A mapping {link: modes} as the sizing always was; ``models`` {link: its family with
+    those modes and residual vectors} for the links that also keep residual vectors
+    (:func:`pinflex.core.families.residual_model`, made once with the sizing; equal links
+    share one).
+    """
+
+    modes: Mapping[str, int]
+    models: Mapping[str, ResidualModel] = field(default_factory=dict)
+
+    @property
+    def residual(self) -> dict[str, int]:
+        """Residual vectors per link that keeps some."""
+        return {name: int(cast(FloatArray, m.reduction.V).shape[1])
+                for name, m in self.models.items()}
+
+    def __getitem__(self, name: str) -> int:
+        return self.modes[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.modes)
+
+    def __len__(self) -> int:
+        return len(self.modes)
+
+    def __repr__(self) -> str:
+        return f"Sizing({dict(self.modes)!r}, residual={self.residual!r})"
+
+
+def _residual_forms(full: Beam, k: int, r: int, ul: FloatArray, theta: FloatArray
+                    ) -> tuple[FloatArray, FloatArray]:
+    """The bound's (n,) linear and second-order terms predicted for links with residual vectors.
+
+    ``full``: the family's link (whole spectrum); ``ul``: (L, nb, n) the boundary motions
+    of its L links in local axes. As in :func:`_forms`, with the residual amplitudes
+    predicted quasi-static, ``a = theta P u`` (``P`` the projection on the vectors'
+    directions): ``u_o^T E u_o + 2 theta u_o^T E1 u_p + theta^2 u_p^T E2 u_p`` with
+    ``u_p = P u``, ``u_o = u - u_p``.
+    """
+    red = cast(LinkReduction, full.reduction)
+    c, w = red.C[k:], red.omega2[k:]
+    X = c / w[:, None]
+    E, E1, E2 = c.T @ X, X.T @ X, X.T @ (X / w[:, None])
+    U = np.linalg.eigh(0.5 * (E + E.T))[1][:, ::-1][:, :r]
+    up = np.einsum("ij,ljn->lin", U @ U.T, ul)
+    uo = ul - up
+    q = (np.einsum("lin,lin->n", uo, np.einsum("ij,ljn->lin", E, uo))
+         + 2.0 * theta * np.einsum("lin,lin->n", uo, np.einsum("ij,ljn->lin", E1, up))
+         + theta * theta * np.einsum("lin,lin->n", up, np.einsum("ij,ljn->lin", E2, up)))
+    q = np.clip(q, 0.0, None)
+    gap = 1.0 - theta / float(w[0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return q, np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+
+
+def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE,
+                families: Mapping[str, Beam] | None = None) -> Sizing:
     """Fixed-interface modes per reduced link that the bound predicts are enough.
 
     From a solve's mode shapes (:func:`solve_auto`'s answer at a reference pose): equal
@@ -329,11 +424,21 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
     frequency of a symmetric robot, the solver's pick of vectors in it (BLAS- and
     driver-dependent) would otherwise size its equal legs apart and split its pairs
     (seen: the 6-UPS's 204.8 Hz pair by 8.5e-6 with n=10).
+
+    Residual vectors. With ``families`` (each reduced link with its whole family, as the
+    structure at the pose carries them), a family whose modes beyond the band were added
+    for the bound may keep fewer modes and residual vectors instead
+    (:func:`pinflex.core.families.with_residual`): the fewest modes plus vectors per link,
+    never fewer modes than the band needs, for which the predicted bound stays within
+    :data:`MARGIN` x ``tolerance`` (:func:`_residual_forms`); only where that is fewer
+    DOFs than the modes alone. At the default tolerance the modes the band needs usually
+    suffice and no vector is kept; at tight ones they replace most of the modes (the
+    6-UPS at 1e-6: 6 modes and 6 vectors per leg link instead of 24 modes).
     """
     terms = _link_terms(a, eig.shapes)
     theta = np.clip(eig.omega2, 0.0, None)
     if not terms or not theta.size:
-        return {}
+        return Sizing({})
     top = BAND * BAND * float(theta.max())
     fams: dict[int, list[tuple[str, LinkReduction, FloatArray]]] = {}
     for t in terms:
@@ -360,6 +465,7 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
         quad = sum(q[k] for q, k in zip(quads, ks, strict=True))
         return _bound(theta, np.asarray(lin), np.asarray(quad))
 
+    band = list(ks)
     est = worst(ks)
     while float(est.max()) > MARGIN * tolerance:
         # The gain of a family's next mode on the sum over the requested modes: it does
@@ -376,7 +482,50 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE) -> dict[s
         for i in np.flatnonzero(gain >= best - 1e-6 * abs(best)):
             ks[i] = nxt[i]
         est = worst(ks)
-    return {name: k for members, k in zip(groups, ks, strict=True) for name, _, _ in members}
+    residual = _residual_sizing(groups, lins, quads, ks, band, theta, tolerance, families)
+    return Sizing({name: k for members, k in zip(groups, ks, strict=True)
+                   for name, _, _ in members},
+                  {name: model for i, model in residual.items() for name, _, _ in groups[i]})
+
+
+def _residual_sizing(groups: list[list[tuple[str, LinkReduction, FloatArray]]],
+                     lins: list[FloatArray], quads: list[FloatArray], ks: list[int],
+                     band: list[int], theta: FloatArray, tolerance: float,
+                     families: Mapping[str, Beam] | None) -> dict[int, ResidualModel]:
+    """Which families keep residual vectors (group index -> model); ``ks`` updated in place.
+
+    See :func:`link_sizing`. Families taken in turn, each with the others as they stand; one
+    model per family (its links share it).
+    """
+    out: dict[int, ResidualModel] = {}
+    if families is None:
+        return out
+    lin = [q[k] for q, k in zip(lins, ks, strict=True)]
+    quad = [q[k] for q, k in zip(quads, ks, strict=True)]
+    for i, members in enumerate(groups):
+        full = families.get(members[0][0])
+        if full is None or full.reduction is None:
+            continue
+        ul = np.stack([m[2] for m in members])
+        w2 = full.reduction.omega2
+        others_lin = sum((x for j, x in enumerate(lin) if j != i), np.zeros_like(theta))
+        others_quad = sum((x for j, x in enumerate(quad) if j != i), np.zeros_like(theta))
+        best: tuple[int, int, FloatArray, FloatArray] | None = None
+        k = band[i]
+        while k < ks[i]:
+            for r in range(1, min(residual_directions(full, k), ks[i] - k - 1) + 1):
+                if best is not None and k + r >= best[0] + best[1]:
+                    break
+                ql, qq = _residual_forms(full, k, r, ul, theta)
+                if float(_bound(theta, others_lin + ql, others_quad + qq).max()) \
+                        <= MARGIN * tolerance:
+                    best = (k, r, ql, qq)
+                    break
+            k = whole_clusters(w2, k + 1)
+        model = None if best is None else residual_model(full, best[0], best[1])
+        if model is not None and best is not None:
+            ks[i], out[i], lin[i], quad[i] = best[0], model, best[2], best[3]
+    return out
 
 
 def _whole(beams: Mapping[str, Beam], ks: Mapping[str, int]) -> dict[str, int]:

@@ -10,7 +10,9 @@ ascending frequency, so keeping the first ``k`` modes is taking a leading block
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import MutableMapping
+from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
@@ -21,7 +23,7 @@ from numpy.typing import NDArray
 
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, evolve
-from pinflex.errors import AnalysisError
+from pinflex.errors import AnalysisError, ModelError
 
 FloatArray = NDArray[np.float64]
 
@@ -186,7 +188,7 @@ def n_boundary(b: Beam) -> int:
 
 
 def truncate(b: Beam, k: int,
-             memo: dict[tuple[int, int], tuple[Any, ...]] | None = None) -> Beam:
+             memo: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> Beam:
     """A reduced link keeping its first ``k`` fixed-interface modes (from its family).
 
     ``memo``: kept across the links of one structure, the truncated family of equal links
@@ -210,6 +212,131 @@ def truncate(b: Beam, k: int,
         rec = (b.recovery[0], b.recovery[1][:, : n_boundary(b) + k])
     return evolve(b, local_K=hit[2], local_M=hit[3], n_internal=k, recovery=rec,
                   reduction=hit[4])
+
+
+def residual_directions(b: Beam, k: int) -> int:
+    """Residual vectors a link could carry with ``k`` modes kept (0: none).
+
+    Only a family with its whole fixed-interface spectrum (every link but a finely meshed
+    one, :data:`FAMILY_MAX`) gives the residual vectors exactly; at most one per boundary
+    DOF, and no more than the modes left out.
+    """
+    red = b.reduction
+    if red is None or b.local_K is None or math.isfinite(red.cut):
+        return 0
+    return max(0, min(n_boundary(b), red.omega2.size - k))
+
+
+@dataclass(frozen=True)
+class ResidualModel:
+    """A link family kept to ``k`` fixed-interface modes and ``r`` residual vectors.
+
+    Pose-independent (the link's own axes): made once (:func:`residual_model`), placed at
+    every pose by :func:`with_residual`.
+
+    Attributes:
+        family_K: the family's stiffness it was made from (a link of another family is
+            refused by identity, as :func:`truncate`'s memo does).
+        k: fixed-interface modes kept.
+        K: (nb + k + r, nb + k + r) stiffness: boundary, modes, residual vectors.
+        M: the same mass.
+        reduction: the error-bound data, with ``V``, ``E1``, ``E2``.
+        recovery: (6 f, nb + k + r) the full mesh's displacements of the coordinates, or
+            None (the family has none).
+    """
+
+    family_K: FloatArray
+    k: int
+    K: FloatArray
+    M: FloatArray
+    reduction: LinkReduction
+    recovery: FloatArray | None
+
+
+def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
+    """The family of ``b`` with its first ``k`` fixed-interface modes and ``r`` residual vectors.
+
+    The residual vectors are the interior's static response to the inertia that the kept
+    modes leave, ``X = F_r B`` with ``B = M_ii Psi + M_ib`` and the residual flexibility
+    ``F_r = K_ii^-1 - Phi_k Lambda_k^-1 Phi_k^T``: in the fixed-interface modal basis, the
+    modes not kept ``j`` scaled by ``c_j / omega_j^2`` (``c_j`` the row of ``C``). They are
+    K- and M-orthogonal to the kept modes, and ``X^T K_ii X`` is the error bound's ``E``: of
+    its ``r`` directions of largest energy (``U``), ``V = U W`` with ``W^T U^T E1 U W = I``
+    and ``W^T U^T E U W`` diagonal, so the stiffness keeps a diagonal interior block
+    (:func:`pinflex.core.solvers.modal._modal_block`) and the mass coupling to the boundary
+    is ``E V``. A Galerkin projection of the link as the family's: its frequencies are upper
+    bounds, and :func:`pinflex.core.autoreduce.error_estimates` bounds them (the residual
+    lives in the modes not kept). Measured (benchmarks/study_residual_modes.py): the 6-UPS
+    with 6 modes and 6 vectors per leg link within 3.8e-9 of its full mesh, 6 modes alone
+    2.2e-5.
+
+    Args:
+        b: a reduced link carrying its whole family (:func:`residual_directions` > 0).
+        k: fixed-interface modes kept.
+        r: residual vectors wanted (fewer if the family has fewer directions).
+
+    Returns:
+        The model, or None if the link has no residual vector to keep.
+    """
+    r = min(r, residual_directions(b, k))
+    if r <= 0:
+        return None
+    red = cast(LinkReduction, b.reduction)
+    Kf, Mf = cast(FloatArray, b.local_K), cast(FloatArray, b.local_M)
+    nb = n_boundary(b)
+    d = nb + k
+    c, w = red.C[k:], red.omega2[k:]  # the modes left out
+    X = c / w[:, None]  # the residual vectors, modal coordinates (modes left out, nb)
+    E = _sym(c.T @ X)
+    E1 = _sym(X.T @ X)
+    E2 = _sym(X.T @ (X / w[:, None]))
+    lam, U = np.linalg.eigh(E)
+    r = min(r, int(np.count_nonzero(lam > 1e-12 * max(float(lam.max()), 1e-300))))
+    if r <= 0:
+        return None
+    U = U[:, ::-1][:, :r]
+    mu, W = sla.eigh(_sym(U.T @ E @ U), _sym(U.T @ E1 @ U))
+    V = U @ W
+    Kr = np.zeros((d + r, d + r))
+    Mr = np.zeros((d + r, d + r))
+    Kr[:d, :d] = Kf[:d, :d]
+    Kr[np.arange(d, d + r), np.arange(d, d + r)] = mu
+    Mr[:d, :d] = Mf[:d, :d]
+    Mr[:nb, d:] = E @ V
+    Mr[d:, :nb] = Mr[:nb, d:].T
+    Mr[np.arange(d, d + r), np.arange(d, d + r)] = 1.0
+    rec = None
+    if b.recovery is not None:
+        T = b.recovery[1]
+        rec = np.hstack([T[:, :d], T[:, d:] @ (X @ V)])
+    for arr in (Kr, Mr, V, E1, E2, *(() if rec is None else (rec,))):
+        arr.flags.writeable = False
+    return ResidualModel(Kf, k, Kr, Mr, evolve(red, omega2=red.omega2[:k], C=red.C[:k],
+                                               cut=float(w[0]), V=V, E1=E1, E2=E2), rec)
+
+
+def with_residual(b: Beam, model: ResidualModel) -> Beam:
+    """The reduced link ``b`` (its whole family, at its pose) as ``model`` keeps it.
+
+    ``model`` is used if it was made from ``b``'s family arrays (identity); otherwise (the
+    Robot's cache made the family again since, the same numbers) it is made again from
+    ``b`` with the same modes and vectors.
+    """
+    if model.family_K is not b.local_K:
+        again = residual_model(b, model.k, int(cast(FloatArray, model.reduction.V).shape[1]))
+        if again is None:  # cannot be: the same family gave this model
+            raise ModelError(f"link {b.name!r}: no residual vector to keep with {model.k} "
+                             f"modes")
+        model = again
+    rec = None if b.recovery is None or model.recovery is None else (b.recovery[0],
+                                                                     model.recovery)
+    return evolve(b, local_K=model.K, local_M=model.M,
+                  n_internal=model.K.shape[0] - n_boundary(b), recovery=rec,
+                  reduction=model.reduction)
+
+
+def _sym(A: FloatArray) -> FloatArray:
+    return 0.5 * (A + A.T)
 
 
 CLUSTER_RTOL = 1e-6

@@ -70,17 +70,30 @@ class LinkReduction:
     ``omega^4 u_b^T E u_b`` with ``E = G - C^T diag(1/omega2) C`` over the kept modes
     (:mod:`pinflex.core.autoreduce`).
 
+    A link may also carry residual vectors (:func:`pinflex.core.families.with_residual`):
+    the interior's static response to the inertia the kept modes leave, ``X = F_r B``
+    (``F_r`` the residual flexibility), in ``r`` directions of the boundary motion. With
+    their amplitudes ``a = V zeta`` the residual's form is the one of
+    :func:`pinflex.core.autoreduce.error_estimates`, from ``E``, ``E1`` and ``E2``.
+
     Attributes:
         omega2: (k,) kept fixed-interface eigenvalues [rad^2/s^2], ascending.
         cut: the first fixed-interface eigenvalue not kept [rad^2/s^2] (inf: none left).
         G: (nb, nb) ``B^T K_ii^-1 B``.
         C: (k, nb) ``Phi^T B`` (mass-normalised fixed-interface modes ``Phi``).
+        V: (nb, r) the residual vectors' directions, or None (none kept).
+        E1: (nb, nb) ``sum c_j^T c_j / omega_j^4`` over the modes not kept (``c_j`` the
+            row of ``Phi^T B`` of mode ``j``), with ``V``.
+        E2: (nb, nb) the same sum with ``omega_j^6``, with ``V``.
     """
 
     omega2: FloatArray
     cut: float
     G: FloatArray
     C: FloatArray
+    V: FloatArray | None = None
+    E1: FloatArray | None = None
+    E2: FloatArray | None = None
 
     def residual_form(self) -> FloatArray:
         """(nb, nb) ``E``: the part of ``G`` the kept modes do not represent."""
