@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Study: accuracy per DOF of Craig-Bampton links with and without residual vectors.
 
-Not the pipeline: a measurement that says where the automatic reduction could go. Each
-meshed link of the robot (as a user meshes it, at its home pose) is reduced onto its
-attachment nodes in two ways, and the robot is assembled and solved with every link
-reduced alike:
+A measurement of the method behind the automatic reduction's residual vectors
+(:func:`pinflex.core.families.residual_model`, which the sizing uses where they save DOFs),
+made here independently of it, by projecting each link's own mesh. Each meshed link of
+the robot (as a user meshes it, at its home pose) is reduced onto its attachment nodes in
+two ways, and the robot is assembled and solved with every link reduced alike:
 
 * ``CB k``: the constraint modes and the first ``k`` fixed-interface modes (what
-  ``reduce="auto"`` assembles when it keeps ``k`` modes per link);
+  ``reduce=k`` assembles);
 * ``+X r``: the same, plus ``r`` residual vectors: the interior's static response to the
   inertia of the constraint modes, ``X = F_r B`` with ``B = M_ii Psi + M_ib`` and the
   residual flexibility ``F_r = K_ii^-1 - Phi_k Lambda_k^-1 Phi_k^T`` (K- and M-orthogonal to

@@ -23,6 +23,13 @@ relative frequency error ``sqrt(1 + eta) - 1`` bounds ``(f_reduced - f_full) / f
 distance to the nearest full-mesh frequency). For the ``exact`` formulation the bound is
 rigorous; with ``condensed`` the strain-energy rows are those of the reduced link, and
 the bound is the reduction error of the link interiors only.
+
+Residual vectors. A link may keep, instead of some modes, the interior's static response
+to the inertia the kept modes leave (:func:`pinflex.core.families.residual_model`): still a
+Galerkin projection, whose residual lies in the modes left out, so the same bound holds
+with ``u^T E u`` replaced by the residual's norm over ``theta^2`` (:func:`_forms`, three
+12x12 forms per link). :func:`link_sizing` chooses them where they reach the bound with
+fewer DOFs.
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ from pinflex.core.families import (
     residual_model,
     truncate,
     whole_clusters,
+    whole_directions,
     with_residual,
 )
 from pinflex.core.solvers.modal import Eigen
@@ -114,25 +122,26 @@ def _forms(red: LinkReduction, U: FloatArray, L: int, k: int,
     after link, each its n columns): one product for all.
 
     ``residual``: for links with residual vectors, (r, L n) their amplitudes ``zeta`` and
-    (L n,) each column's eigenvalue ``theta``. The interior residual is then, in the modal
+    (n,) each mode's eigenvalue ``theta`` (all > 0: the elastic modes; else the form
+    without them, conservative). The interior residual is then, in the modal
     basis, ``c_j (d - theta a / omega_j^2)`` on each mode ``j`` left out (``a = V zeta``,
     ``d = a - theta u``), none on the modes kept (Galerkin), so its ``K_ii^-1`` norm is
     ``d^T E d - 2 theta d^T E1 a + theta^2 a^T E2 a``; divided by ``theta^2`` it takes the
     place of ``u^T E u`` (what it is with no residual vector, ``a = 0``).
     """
+    cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
+    if residual is not None and red.V is not None and np.all(residual[1] > 0.0):
+        Z, theta = residual  # (r, L n) and (n,)
+        nb = U.shape[0]
+        A = red.V @ Z
+        D = A - (U.reshape(nb, L, -1) * theta).reshape(nb, -1)
+        f = (np.einsum("ij,ij->j", D, red.residual_form() @ D).reshape(L, -1)
+             - 2.0 * theta * np.einsum("ij,ij->j", D, cast(FloatArray, red.E1) @ A).reshape(L, -1)
+             + (theta * theta)
+             * np.einsum("ij,ij->j", A, cast(FloatArray, red.E2) @ A).reshape(L, -1))
+        return np.maximum(f / (theta * theta), 0.0), cut
     c = red.C[:k] @ U  # (k, L n)
     q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])
-    cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
-    if residual is not None and red.V is not None:
-        Z, theta = residual
-        E = red.residual_form()
-        A = red.V @ Z
-        D = A - U * theta
-        f = (np.einsum("ij,ij->j", D, E @ D)
-             - 2.0 * theta * np.einsum("ij,ij->j", D, cast(FloatArray, red.E1) @ A)
-             + theta * theta * np.einsum("ij,ij->j", A, cast(FloatArray, red.E2) @ A))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q = np.where(theta > 0.0, f / (theta * theta), q)
     return np.maximum(q, 0.0).reshape(L, -1), cut
 
 
@@ -192,10 +201,9 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         res = None
         if red.V is not None:  # residual vectors: their amplitudes, link after link
             nb, r = U.shape[0], red.V.shape[1]
-            offs = [a.layout.beam_offset[names[i]] + nb + k for i in at]
-            Z = np.asarray(a.T[np.concatenate([np.arange(o, o + r) for o in offs])] @ shapes)
-            res = (Z.reshape(len(at), r, n).transpose(1, 0, 2).reshape(r, -1),
-                   np.tile(theta, len(at)))
+            offs = np.array([a.layout.beam_offset[names[i]] for i in at]) + nb + k
+            Z = np.asarray(a.T[(offs[:, None] + np.arange(r)).ravel()] @ shapes)
+            res = (Z.reshape(len(at), r, n).transpose(1, 0, 2).reshape(r, -1), theta)
         q, cut = _forms(red, U, len(at), k, res)
         qs = q.sum(axis=0)
         lin += qs
@@ -381,30 +389,51 @@ class Sizing(Mapping[str, int]):
         return f"Sizing({dict(self.modes)!r}, residual={self.residual!r})"
 
 
-def _residual_forms(full: Beam, k: int, r: int, ul: FloatArray, theta: FloatArray
-                    ) -> tuple[FloatArray, FloatArray]:
-    """The bound's (n,) linear and second-order terms predicted for links with residual vectors.
+class _Tails:
+    """A family's sums over the modes left out, for every number kept (for the sizing).
 
-    ``full``: the family's link (whole spectrum); ``ul``: (L, nb, n) the boundary motions
-    of its L links in local axes. As in :func:`_forms`, with the residual amplitudes
-    predicted quasi-static, ``a = theta P u`` (``P`` the projection on the vectors'
-    directions): ``u_o^T E u_o + 2 theta u_o^T E1 u_p + theta^2 u_p^T E2 u_p`` with
-    ``u_p = P u``, ``u_o = u - u_p``.
+    ``S[m][k] = sum_{j >= k} c_j^T c_j / omega_j^(2 (m + 1))``, ``m = 0, 1, 2``: the
+    residual forms ``E``, ``E1`` and ``E2`` of :func:`_forms` when ``k`` modes are kept.
     """
-    red = cast(LinkReduction, full.reduction)
-    c, w = red.C[k:], red.omega2[k:]
-    X = c / w[:, None]
-    E, E1, E2 = c.T @ X, X.T @ X, X.T @ (X / w[:, None])
-    U = np.linalg.eigh(0.5 * (E + E.T))[1][:, ::-1][:, :r]
-    up = np.einsum("ij,ljn->lin", U @ U.T, ul)
-    uo = ul - up
-    q = (np.einsum("lin,lin->n", uo, np.einsum("ij,ljn->lin", E, uo))
-         + 2.0 * theta * np.einsum("lin,lin->n", uo, np.einsum("ij,ljn->lin", E1, up))
-         + theta * theta * np.einsum("lin,lin->n", up, np.einsum("ij,ljn->lin", E2, up)))
-    q = np.clip(q, 0.0, None)
-    gap = 1.0 - theta / float(w[0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return q, np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+
+    def __init__(self, red: LinkReduction) -> None:
+        c, w = red.C, red.omega2
+        outer = np.einsum("ji,jk->jik", c, c)  # (modes, nb, nb)
+        zero = np.zeros((1, *outer.shape[1:]))
+        self.S = [np.concatenate([np.cumsum((outer / w[:, None, None] ** (m + 1))[::-1],
+                                            axis=0)[::-1], zero]) for m in range(3)]
+        self.omega2 = w
+
+    def forms(self, k: int, ul: FloatArray, theta: FloatArray
+              ) -> Iterator[tuple[int, FloatArray, FloatArray]]:
+        """Per number ``r`` of residual vectors, ascending: the bound's predicted (n,) terms.
+
+        A repeated direction is never split (:func:`~pinflex.core.families.whole_directions`).
+
+        As in :func:`_forms`, with the residual amplitudes predicted quasi-static,
+        ``a = theta P u`` (``P`` the projection on the vectors' ``r`` directions): ``u_o^T E
+        u_o + 2 theta u_o^T E1 u_p + theta^2 u_p^T E2 u_p`` with ``u_p = P u``, ``u_o = u -
+        u_p``; ``ul``: (L, nb, n) the boundary motions of the family's L links (local axes).
+        """
+        E, E1, E2 = (x[k] for x in self.S)
+        lam, U = np.linalg.eigh(0.5 * (E + E.T))
+        lam, U = lam[::-1], U[:, ::-1]
+        L = ul.shape[0]
+        # the motions in the directions, largest first: (nb, L n), link after link
+        y = (U.T @ ul.transpose(1, 0, 2).reshape(U.shape[0], -1))
+        F1, F2 = U.T @ E1 @ U, U.T @ E2 @ U
+        gap = 1.0 - theta / float(self.omega2[k])
+        for r in range(1, U.shape[1] + 1):
+            if whole_directions(lam, r) != r:  # a repeated direction is kept whole
+                continue
+            yp, yo = y[:r], y[r:]
+            per = (lam[r:] @ (yo * yo)
+                   + 2.0 * np.einsum("ij,ij->j", yo, F1[r:, :r] @ yp)
+                   * np.tile(theta, L)
+                   + np.einsum("ij,ij->j", yp, F2[:r, :r] @ yp) * np.tile(theta * theta, L))
+            q = np.clip(per.reshape(L, -1).sum(axis=0), 0.0, None)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                yield r, q, np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
 
 
 def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE,
@@ -430,10 +459,11 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE,
     for the bound may keep fewer modes and residual vectors instead
     (:func:`pinflex.core.families.with_residual`): the fewest modes plus vectors per link,
     never fewer modes than the band needs, for which the predicted bound stays within
-    :data:`MARGIN` x ``tolerance`` (:func:`_residual_forms`); only where that is fewer
-    DOFs than the modes alone. At the default tolerance the modes the band needs usually
-    suffice and no vector is kept; at tight ones they replace most of the modes (the
-    6-UPS at 1e-6: 6 modes and 6 vectors per leg link instead of 24 modes).
+    :data:`MARGIN` x ``tolerance`` (:meth:`_Tails.forms`); only where that is fewer
+    DOFs than the modes alone. Measured on the 6-UPS as a user meshes it (10 elements per
+    leg link, 10 modes): no mode and 5 vectors per link at the default tolerance (138 DOFs
+    instead of 150, within 6.8e-7 of the full mesh instead of 2.2e-5), 2 modes and 6 vectors
+    at 1e-6 (174 DOFs instead of 426).
     """
     terms = _link_terms(a, eig.shapes)
     theta = np.clip(eig.omega2, 0.0, None)
@@ -511,12 +541,13 @@ def _residual_sizing(groups: list[list[tuple[str, LinkReduction, FloatArray]]],
         others_lin = sum((x for j, x in enumerate(lin) if j != i), np.zeros_like(theta))
         others_quad = sum((x for j, x in enumerate(quad) if j != i), np.zeros_like(theta))
         best: tuple[int, int, FloatArray, FloatArray] | None = None
+        tails = _Tails(full.reduction)
         k = band[i]
-        while k < ks[i]:
-            for r in range(1, min(residual_directions(full, k), ks[i] - k - 1) + 1):
-                if best is not None and k + r >= best[0] + best[1]:
+        while k + 1 < (ks[i] if best is None else best[0] + best[1]):  # fewer DOFs only
+            most = min(residual_directions(full, k), ks[i] - k - 1)
+            for r, ql, qq in tails.forms(k, ul, theta) if most > 0 else ():
+                if r > most or (best is not None and k + r >= best[0] + best[1]):
                     break
-                ql, qq = _residual_forms(full, k, r, ul, theta)
                 if float(_bound(theta, others_lin + ql, others_quad + qq).max()) \
                         <= MARGIN * tolerance:
                     best = (k, r, ql, qq)

@@ -5,6 +5,8 @@ fixed-interface modes (the first :data:`FAMILY_MAX` for a finely meshed link), i
 ascending frequency, so keeping the first ``k`` modes is taking a leading block
 (:func:`truncate`). With it comes the data of the error bound
 (:class:`~pinflex.core.structure.LinkReduction`) that :mod:`pinflex.core.autoreduce` uses.
+From a family's whole spectrum, :func:`residual_model` keeps fewer modes and residual
+vectors (the interior's static response to the inertia the kept modes leave) instead.
 """
 
 from __future__ import annotations
@@ -291,10 +293,12 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     E1 = _sym(X.T @ X)
     E2 = _sym(X.T @ (X / w[:, None]))
     lam, U = np.linalg.eigh(E)
-    r = min(r, int(np.count_nonzero(lam > 1e-12 * max(float(lam.max()), 1e-300))))
+    lam, U = lam[::-1], U[:, ::-1]
+    r = whole_directions(lam, min(r, int(np.count_nonzero(
+        lam > 1e-12 * max(float(lam[0]), 1e-300)))))
     if r <= 0:
         return None
-    U = U[:, ::-1][:, :r]
+    U = U[:, :r]
     mu, W = sla.eigh(_sym(U.T @ E @ U), _sym(U.T @ E1 @ U))
     V = U @ W
     Kr = np.zeros((d + r, d + r))
@@ -313,6 +317,20 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
         arr.flags.writeable = False
     return ResidualModel(Kf, k, Kr, Mr, evolve(red, omega2=red.omega2[:k], C=red.C[:k],
                                                cut=float(w[0]), V=V, E1=E1, E2=E2), rec)
+
+
+def whole_directions(lam: FloatArray, r: int) -> int:
+    """The fewest residual directions ``>= r`` that do not split a repeated ``E`` eigenvalue.
+
+    ``lam``: ``E``'s eigenvalues, descending. A round tube's residual energy comes in pairs
+    (bending in two planes), whose basis the eigensolver picks by round-off: as
+    :func:`whole_clusters` for modes, a pair is kept whole or not at all, so the model does
+    not depend on the BLAS in use.
+    """
+    n = lam.size
+    while 0 < r < n and lam[r - 1] - lam[r] <= CLUSTER_RTOL * abs(lam[r - 1]):
+        r += 1
+    return r
 
 
 def with_residual(b: Beam, model: ResidualModel) -> Beam:
