@@ -237,8 +237,9 @@ class ResidualModel:
     every pose by :func:`with_residual`.
 
     Attributes:
-        family_K: the family's stiffness it was made from (a link of another family is
-            refused by identity, as :func:`truncate`'s memo does).
+        family_K: the family's stiffness it was made from (compared by identity, as
+            :func:`truncate`'s memo does: :func:`with_residual` makes the model again for
+            another object of the family).
         k: fixed-interface modes kept.
         K: (nb + k + r, nb + k + r) stiffness: boundary, modes, residual vectors.
         M: the same mass.
@@ -294,8 +295,10 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     E2 = _sym(X.T @ (X / w[:, None]))
     lam, U = np.linalg.eigh(E)
     lam, U = lam[::-1], U[:, ::-1]
-    r = whole_directions(lam, min(r, int(np.count_nonzero(
-        lam > 1e-12 * max(float(lam[0]), 1e-300)))))
+    live = int(np.count_nonzero(lam > 1e-12 * max(float(lam[0]), 1e-300)))
+    r = whole_directions(lam, min(r, live))
+    while r > live:  # a repeated direction across the negligible ones: left out whole
+        r = max((j for j in range(live) if whole_directions(lam, j) == j), default=0)
     if r <= 0:
         return None
     U = U[:, :r]
