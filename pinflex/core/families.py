@@ -206,7 +206,8 @@ def truncate(b: Beam, k: int,
         d = n_boundary(b) + k
         hit = (b.local_K, b.local_M, b.local_K[:d, :d], b.local_M[:d, :d], evolve(
             red, omega2=red.omega2[:k], C=red.C[:k],
-            cut=float(red.omega2[k]) if k < red.omega2.size else float("inf")))
+            cut=float(red.omega2[k]) if k < red.omega2.size else float("inf"),
+            V=None, E1=None, E2=None))  # modes only
         if memo is not None:
             memo[key] = hit
     rec = None
@@ -229,7 +230,7 @@ def residual_directions(b: Beam, k: int) -> int:
     return max(0, min(n_boundary(b), red.omega2.size - k))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ResidualModel:
     """A link family kept to ``k`` fixed-interface modes and ``r`` residual vectors.
 
