@@ -47,8 +47,10 @@ from pinflex.core.families import (
     ResidualModel,
     family_size,
     n_boundary,
+    residual_basis,
     residual_directions,
     residual_model,
+    tail_forms,
     truncate,
     whole_clusters,
     whole_directions,
@@ -389,51 +391,35 @@ class Sizing(Mapping[str, int]):
         return f"Sizing({dict(self.modes)!r}, residual={self.residual!r})"
 
 
-class _Tails:
-    """A family's sums over the modes left out, for every number kept (for the sizing).
+def _predicted_forms(red: LinkReduction, k: int, ul: FloatArray, theta: FloatArray
+                     ) -> Iterator[tuple[int, FloatArray, FloatArray]]:
+    """Per number ``r`` of residual vectors, ascending: the bound's predicted (n,) terms.
 
-    ``S[m][k] = sum_{j >= k} c_j^T c_j / omega_j^(2 (m + 1))``, ``m = 0, 1, 2``: the
-    residual forms ``E``, ``E1`` and ``E2`` of :func:`_forms` when ``k`` modes are kept.
+    For a whole family ``red`` keeping ``k`` modes; a repeated direction is never split
+    (:func:`~pinflex.core.families.whole_directions`). As in :func:`_forms`, with the
+    residual amplitudes predicted quasi-static, ``a = theta P u`` (``P`` the projection on
+    the vectors' ``r`` directions): ``u_o^T E u_o + 2 theta u_o^T E1 u_p + theta^2 u_p^T E2
+    u_p`` with ``u_p = P u``, ``u_o = u - u_p``; ``ul``: (L, nb, n) the boundary motions of
+    the family's L links (local axes).
     """
-
-    def __init__(self, red: LinkReduction) -> None:
-        c, w = red.C, red.omega2
-        outer = np.einsum("ji,jk->jik", c, c)  # (modes, nb, nb)
-        zero = np.zeros((1, *outer.shape[1:]))
-        self.S = [np.concatenate([np.cumsum((outer / w[:, None, None] ** (m + 1))[::-1],
-                                            axis=0)[::-1], zero]) for m in range(3)]
-        self.omega2 = w
-
-    def forms(self, k: int, ul: FloatArray, theta: FloatArray
-              ) -> Iterator[tuple[int, FloatArray, FloatArray]]:
-        """Per number ``r`` of residual vectors, ascending: the bound's predicted (n,) terms.
-
-        A repeated direction is never split (:func:`~pinflex.core.families.whole_directions`).
-
-        As in :func:`_forms`, with the residual amplitudes predicted quasi-static,
-        ``a = theta P u`` (``P`` the projection on the vectors' ``r`` directions): ``u_o^T E
-        u_o + 2 theta u_o^T E1 u_p + theta^2 u_p^T E2 u_p`` with ``u_p = P u``, ``u_o = u -
-        u_p``; ``ul``: (L, nb, n) the boundary motions of the family's L links (local axes).
-        """
-        E, E1, E2 = (x[k] for x in self.S)
-        lam, U = np.linalg.eigh(0.5 * (E + E.T))
-        lam, U = lam[::-1], U[:, ::-1]
-        L = ul.shape[0]
-        # the motions in the directions, largest first: (nb, L n), link after link
-        y = (U.T @ ul.transpose(1, 0, 2).reshape(U.shape[0], -1))
-        F1, F2 = U.T @ E1 @ U, U.T @ E2 @ U
-        gap = 1.0 - theta / float(self.omega2[k])
-        for r in range(1, U.shape[1] + 1):
-            if whole_directions(lam, r) != r:  # a repeated direction is kept whole
-                continue
-            yp, yo = y[:r], y[r:]
-            per = (lam[r:] @ (yo * yo)
-                   + 2.0 * np.einsum("ij,ij->j", yo, F1[r:, :r] @ yp)
-                   * np.tile(theta, L)
-                   + np.einsum("ij,ij->j", yp, F2[:r, :r] @ yp) * np.tile(theta * theta, L))
-            q = np.clip(per.reshape(L, -1).sum(axis=0), 0.0, None)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                yield r, q, np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
+    _, E, E1, E2 = tail_forms(red, k)
+    lam, U = residual_basis(E)
+    L = ul.shape[0]
+    # the motions in the directions, largest first: (nb, L n), link after link
+    y = U.T @ ul.transpose(1, 0, 2).reshape(U.shape[0], -1)
+    F1, F2 = U.T @ E1 @ U, U.T @ E2 @ U
+    th = np.tile(theta, L)
+    gap = 1.0 - theta / float(red.omega2[k])
+    for r in range(1, U.shape[1] + 1):
+        if whole_directions(lam, r) != r:  # a repeated direction is kept whole
+            continue
+        yp, yo = y[:r], y[r:]
+        per = (lam[r:] @ (yo * yo)
+               + 2.0 * th * np.einsum("ij,ij->j", yo, F1[r:, :r] @ yp)
+               + th * th * np.einsum("ij,ij->j", yp, F2[:r, :r] @ yp))
+        q = np.clip(per.reshape(L, -1).sum(axis=0), 0.0, None)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            yield r, q, np.where(gap > 0.0, q / np.where(gap > 0.0, gap, 1.0), np.inf)
 
 
 def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE,
@@ -459,7 +445,7 @@ def link_sizing(a: Assembly, eig: Eigen, tolerance: float = TOLERANCE,
     for the bound may keep fewer modes and residual vectors instead
     (:func:`pinflex.core.families.with_residual`): the fewest modes plus vectors per link,
     never fewer modes than the band needs, for which the predicted bound stays within
-    :data:`MARGIN` x ``tolerance`` (:meth:`_Tails.forms`); only where that is fewer
+    :data:`MARGIN` x ``tolerance`` (:func:`_predicted_forms`); only where that is fewer
     DOFs than the modes alone. Measured on the 6-UPS as a user meshes it (10 elements per
     leg link, 10 modes): no mode and 5 vectors per link at the default tolerance (138 DOFs
     instead of 150, within 6.8e-7 of the full mesh instead of 2.2e-5), 2 modes and 6 vectors
@@ -541,11 +527,10 @@ def _residual_sizing(groups: list[list[tuple[str, LinkReduction, FloatArray]]],
         others_lin = sum((x for j, x in enumerate(lin) if j != i), np.zeros_like(theta))
         others_quad = sum((x for j, x in enumerate(quad) if j != i), np.zeros_like(theta))
         best: tuple[int, int, FloatArray, FloatArray] | None = None
-        tails = _Tails(full.reduction)
         k = band[i]
         while k + 1 < (ks[i] if best is None else best[0] + best[1]):  # fewer DOFs only
             most = min(residual_directions(full, k), ks[i] - k - 1)
-            for r, ql, qq in tails.forms(k, ul, theta) if most > 0 else ():
+            for r, ql, qq in _predicted_forms(full.reduction, k, ul, theta) if most else ():
                 if r > most or (best is not None and k + r >= best[0] + best[1]):
                     break
                 if float(_bound(theta, others_lin + ql, others_quad + qq).max()) \

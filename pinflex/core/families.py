@@ -289,13 +289,8 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     Kf, Mf = cast(FloatArray, b.local_K), cast(FloatArray, b.local_M)
     nb = n_boundary(b)
     d = nb + k
-    c, w = red.C[k:], red.omega2[k:]  # the modes left out
-    X = c / w[:, None]  # the residual vectors, modal coordinates (modes left out, nb)
-    E = _sym(c.T @ X)
-    E1 = _sym(X.T @ X)
-    E2 = _sym(X.T @ (X / w[:, None]))
-    lam, U = np.linalg.eigh(E)
-    lam, U = lam[::-1], U[:, ::-1]
+    X, E, E1, E2 = tail_forms(red, k)
+    lam, U = residual_basis(E)
     live = int(np.count_nonzero(lam > 1e-12 * max(float(lam[0]), 1e-300)))
     r = whole_directions(lam, min(r, live))
     while r > live:  # a repeated direction across the negligible ones: left out whole
@@ -320,7 +315,28 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     for arr in (Kr, Mr, V, E1, E2, *(() if rec is None else (rec,))):
         arr.flags.writeable = False
     return ResidualModel(Kf, k, Kr, Mr, evolve(red, omega2=red.omega2[:k], C=red.C[:k],
-                                               cut=float(w[0]), V=V, E1=E1, E2=E2), rec)
+                                               cut=float(red.omega2[k]), V=V, E1=E1, E2=E2), rec)
+
+
+def tail_forms(red: LinkReduction, k: int
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The residual vectors of a whole family keeping ``k`` modes, and their three forms.
+
+    Returns:
+        ``X`` (modes left out, nb): the vectors in the fixed-interface modal basis, each
+        mode ``j`` left out scaled by ``c_j / omega_j^2``; and ``E``, ``E1``, ``E2`` (nb, nb):
+        ``sum c_j^T c_j / omega_j^(2, 4, 6)`` over the modes left out (``E = X^T K X``,
+        ``E1 = X^T M X``).
+    """
+    c, w = red.C[k:], red.omega2[k:]
+    X = c / w[:, None]
+    return X, _sym(c.T @ X), _sym(X.T @ X), _sym(X.T @ (X / w[:, None]))
+
+
+def residual_basis(E: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``E``'s eigenvalues and vectors, largest first: the residual vectors' directions."""
+    lam, U = np.linalg.eigh(E)
+    return lam[::-1], U[:, ::-1]
 
 
 def whole_directions(lam: FloatArray, r: int) -> int:
