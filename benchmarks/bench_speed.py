@@ -283,7 +283,17 @@ def main() -> None:
         ref = pinflex.modes(robot, n=N, beam="continuous").frequencies_hz
         res = pinflex.modes(robot, n=N)
         full = pinflex.modes(robot, n=N, reduce=False)
-        f_os = opensees(el)
+        # OpenSees' frequencies per mesh, for the accuracy searches (each mesh solved
+        # once; the timings below call it afresh)
+        solved: dict[int, np.ndarray] = {}
+
+        def frequencies(e: int, f: Callable[[int], np.ndarray] = opensees,
+                        memo: dict[int, np.ndarray] = solved) -> np.ndarray:
+            if e not in memo:
+                memo[e] = f(e)
+            return memo[e]
+
+        f_os = frequencies(el)
         err_pf = float(np.max(np.abs(res.frequencies_hz / ref - 1)))
         err_full = float(np.max(np.abs(full.frequencies_hz / ref - 1)))
         err_os = float(np.max(np.abs(f_os / ref - 1)))
@@ -292,7 +302,7 @@ def main() -> None:
               f"(stated bound vs its full mesh {res.error_estimate.max():.1e}; full mesh "
               f"{err_full:.1e}), OpenSees same mesh {err_os:.1e}")
         print(f"  DOFs: pinflex default {res.dofs} (full mesh {full.dofs})")
-        el_eq, err_eq = coarsest_mesh(opensees, ref, err_pf, el)
+        el_eq, err_eq = coarsest_mesh(frequencies, ref, err_pf, el)
         found = (f"OpenSees needs {el_eq} elements per link to be as accurate as pinflex's "
                  f"default (error {err_eq:.1e} <= {err_pf:.1e})" if err_eq <= err_pf else
                  f"no OpenSees mesh up to {el} elements per link is as accurate as pinflex's "
@@ -329,7 +339,7 @@ def main() -> None:
         full0 = pinflex.modes(robot, ps[0], n=N, reduce=False).frequencies_hz
         err_lo = float(np.max(np.abs(pinflex.modes(robot, n=N, tolerance=1e-3).frequencies_hz
                                      / ref - 1)))
-        el_lo, err_os_lo = coarsest_mesh(opensees, ref, err_lo, el)
+        el_lo, err_os_lo = coarsest_mesh(frequencies, ref, err_lo, el)
         t_lo, t_os_lo = paired(lambda an=loose, ps=ps: [an.modes(p) for p in ps],
                                lambda el=el_lo, f=opensees: f(el), args.repeat)
         t_lo /= len(ps)
