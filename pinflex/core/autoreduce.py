@@ -128,19 +128,20 @@ def _forms(red: LinkReduction, U: FloatArray, L: int, k: int,
     without them, conservative). The interior residual is then, in the modal
     basis, ``c_j (d - theta a / omega_j^2)`` on each mode ``j`` left out (``a = V zeta``,
     ``d = a - theta u``), none on the modes kept (Galerkin), so its ``K_ii^-1`` norm is
-    ``d^T E d - 2 theta d^T E1 a + theta^2 a^T E2 a``; divided by ``theta^2`` it takes the
-    place of ``u^T E u`` (what it is with no residual vector, ``a = 0``).
+    ``d^T E d - 2 theta d^T E1 a + theta^2 a^T E2 a``, the form ``Q`` of
+    :class:`~pinflex.core.structure.LinkReduction` over ``[d; theta a]``; divided by
+    ``theta^2`` it takes the place of ``u^T E u`` (what it is with no residual vector,
+    ``a = 0``).
     """
     cut = float(red.omega2[k]) if k < red.omega2.size else red.cut
-    if residual is not None and red.V is not None and np.all(residual[1] > 0.0):
+    if (residual is not None and red.V is not None and red.Q is not None
+            and np.all(residual[1] > 0.0)):
         Z, theta = residual  # (r, L n) and (n,)
         nb = U.shape[0]
-        A = red.V @ Z
-        D = A - (U.reshape(nb, L, -1) * theta).reshape(nb, -1)
-        f = (np.einsum("ij,ij->j", D, red.residual_form() @ D).reshape(L, -1)
-             - 2.0 * theta * np.einsum("ij,ij->j", D, cast(FloatArray, red.E1) @ A).reshape(L, -1)
-             + (theta * theta)
-             * np.einsum("ij,ij->j", A, cast(FloatArray, red.E2) @ A).reshape(L, -1))
+        A = (red.V @ Z).reshape(nb, L, -1)  # a, link after link
+        B = np.concatenate([(A - U.reshape(nb, L, -1) * theta).reshape(nb, -1),
+                            (A * theta).reshape(nb, -1)])  # [d; theta a]
+        f = np.einsum("ij,ij->j", B, red.Q @ B).reshape(L, -1)
         return np.maximum(f / (theta * theta), 0.0), cut
     c = red.C[:k] @ U  # (k, L n)
     q = np.einsum("ij,ij->j", U, red.G @ U) - np.einsum("ij,ij->j", c, c / red.omega2[:k, None])

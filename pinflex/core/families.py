@@ -207,7 +207,7 @@ def truncate(b: Beam, k: int,
         hit = (b.local_K, b.local_M, b.local_K[:d, :d], b.local_M[:d, :d], evolve(
             red, omega2=red.omega2[:k], C=red.C[:k],
             cut=float(red.omega2[k]) if k < red.omega2.size else float("inf"),
-            V=None, E1=None, E2=None))  # modes only
+            V=None, Q=None))  # modes only
         if memo is not None:
             memo[key] = hit
     rec = None
@@ -244,7 +244,7 @@ class ResidualModel:
         k: fixed-interface modes kept.
         K: (nb + k + r, nb + k + r) stiffness: boundary, modes, residual vectors.
         M: the same mass.
-        reduction: the error-bound data, with ``V``, ``E1``, ``E2``.
+        reduction: the error-bound data, with ``V`` and ``Q``.
         recovery: (6 f, nb + k + r) the full mesh's displacements of the coordinates, or
             None (the family has none).
     """
@@ -312,10 +312,11 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     if b.recovery is not None:
         T = b.recovery[1]
         rec = np.hstack([T[:, :d], T[:, d:] @ (X @ V)])
-    for arr in (Kr, Mr, V, E1, E2, *(() if rec is None else (rec,))):
+    Q = np.block([[E, -E1], [-E1, E2]])  # the bound's form over [d; theta a]
+    for arr in (Kr, Mr, V, Q, *(() if rec is None else (rec,))):
         arr.flags.writeable = False
     return ResidualModel(Kf, k, Kr, Mr, evolve(red, omega2=red.omega2[:k], C=red.C[:k],
-                                               cut=float(red.omega2[k]), V=V, E1=E1, E2=E2), rec)
+                                               cut=float(red.omega2[k]), V=V, Q=Q), rec)
 
 
 def tail_forms(red: LinkReduction, k: int

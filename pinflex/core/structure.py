@@ -73,8 +73,9 @@ class LinkReduction:
     A link may also carry residual vectors (:func:`pinflex.core.families.with_residual`):
     the interior's static response to the inertia the kept modes leave, ``X = F_r B``
     (``F_r`` the residual flexibility), in ``r`` directions of the boundary motion. With
-    their amplitudes ``a = V zeta`` the residual's form is the one of
-    :func:`pinflex.core.autoreduce.error_estimates`, from ``E``, ``E1`` and ``E2``.
+    their amplitudes ``a = V zeta`` and ``d = a - theta u_b``, the interior residual's
+    ``K^-1`` norm is ``d^T E d - 2 theta d^T E1 a + theta^2 a^T E2 a``: the form ``Q``
+    over ``[d; theta a]`` (:func:`pinflex.core.autoreduce.error_estimates`).
 
     Attributes:
         omega2: (k,) kept fixed-interface eigenvalues [rad^2/s^2], ascending.
@@ -82,9 +83,10 @@ class LinkReduction:
         G: (nb, nb) ``B^T K_ii^-1 B``.
         C: (k, nb) ``Phi^T B`` (mass-normalised fixed-interface modes ``Phi``).
         V: (nb, r) the residual vectors' directions, or None (none kept).
-        E1: (nb, nb) ``sum c_j^T c_j / omega_j^4`` over the modes not kept (``c_j`` the
-            row of ``Phi^T B`` of mode ``j``), with ``V``.
-        E2: (nb, nb) the same sum with ``omega_j^6``, with ``V``.
+        Q: (2 nb, 2 nb) ``[[E, -E1], [-E1, E2]]`` with ``V``, or None: ``E``, ``E1``,
+            ``E2`` the sums of ``c_j^T c_j / omega_j^2``, ``/ omega_j^4`` and
+            ``/ omega_j^6`` over the modes not kept (``c_j`` the row of ``Phi^T B`` of
+            mode ``j``).
     """
 
     omega2: FloatArray
@@ -92,8 +94,7 @@ class LinkReduction:
     G: FloatArray
     C: FloatArray
     V: FloatArray | None = None
-    E1: FloatArray | None = None
-    E2: FloatArray | None = None
+    Q: FloatArray | None = None
 
     def residual_form(self) -> FloatArray:
         """(nb, nb) ``E``: the part of ``G`` the kept modes do not represent."""

@@ -255,17 +255,26 @@ class _Lapack(NamedTuple):
     sterf: Any
     stein: Any
     ormqr: Any
+    trsm: Any
 
 
 def _lapack(K: FloatArray, M: FloatArray) -> _Lapack:
-    return _Lapack(*sla.get_lapack_funcs(_Lapack._fields, (K, M)))
+    funcs = [*sla.get_lapack_funcs(_Lapack._fields[:-1], (K, M)),
+             sla.get_blas_funcs("trsm", (K, M))]  # trsm is BLAS
+    return _Lapack(*funcs)
 
 
-SYTRD_BLOCKED_MIN = 100
+SYTRD_BLOCKED_MIN = 64
 """Fewest rows for which the tridiagonal reduction is given a blocked workspace: below,
 LAPACK's unblocked form is faster, above the blocked one (one BLAS thread, timed on the
-development machine: 43 against 59 us at 53 rows, 601 against 480 us at 150; the two are
-even at about 100)."""
+development machine: 41 against 41-48 us at 53 rows, 99 against 88 us at 80, 447 against
+335 us at 150)."""
+
+SYTRD_BLOCK = 8
+"""Columns per block of the blocked tridiagonal reduction (its workspace is this many
+columns wide, which sets LAPACK's block size): best or within 2 % of the best from 59 to
+450 rows on the development machine (OpenBLAS, one thread), where LAPACK's own choice
+(32) took 10-17 % longer (276 against 326 us at 138 rows, 1963 against 2126 at 300)."""
 
 _ULP = float(np.finfo(np.float64).eps)
 _SAFMIN = float(np.finfo(np.float64).tiny)
@@ -304,7 +313,7 @@ def _largest(C: FloatArray, k: int, lapack: _Lapack) -> tuple[FloatArray, FloatA
     """
     N = C.shape[0]
     if N > 1:
-        lwork = 32 * N if N >= SYTRD_BLOCKED_MIN else N
+        lwork = SYTRD_BLOCK * N if N >= SYTRD_BLOCKED_MIN else N
         c, d, e, tau, info = lapack.sytrd(C, lower=1, lwork=lwork)
         _lapack_ok(info, "sytrd")
         if not np.any(e * e <= np.abs(d[1:] * d[:-1]) * (_ULP * _ULP) + _SAFMIN):
@@ -357,7 +366,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     and no stiffness coupling (exactly: :mod:`pinflex.core.families` removes the
     rounding), so ``K = diag(K_bb, D)`` up to a permutation and its Cholesky factor is
     ``diag(L_b, D^1/2)``. The standard form is then made from the boundary block
-    alone: ``L_b^-1 M_bb L_b^-T`` (sygst on ``n_b`` rows), ``D^-1/2 M_ib L_b^-T`` and
+    alone: ``L_b^-1 M_bb L_b^-T`` (triangular solves on ``n_b`` rows), ``D^-1/2 M_ib L_b^-T`` and
     ``D^-1/2 M_ii D^-1/2``; ``potrf`` and ``sygst`` of the whole model, most of the work
     besides the tridiagonal reduction, are not done. The same problem, the same pairs to
     rounding. None where ``K`` has no such block (or is all of it) or ``K_bb`` is
@@ -368,7 +377,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     ``K * outer(sc, sc)`` would, so the pairs are those of the scaled matrices bit for
     bit, in the scaled coordinates.
     """
-    potrf, sygst, trtrs = lapack.potrf, lapack.sygst, lapack.trtrs
+    potrf, trtrs = lapack.potrf, lapack.trtrs
     N = K.shape[0]
     d = K.diagonal()
     modal = (np.count_nonzero(K, axis=1) == 1) & (d > 0.0)
@@ -376,25 +385,28 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
         return None
     i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
     nb = b.size
+    order = np.concatenate([b, i])  # the boundary rows first, as C is laid out
     # blocks by take (rows, then columns): a third of the cost of np.ix_ indexing here
-    Kbb, Mb, Mii, di = K.take(b, 0).take(b, 1), M.take(b, 0), M.take(i, 0).take(i, 1), d[i]
+    Kbb, Mb, Mii, di = (K.take(b, 0).take(b, 1), M.take(b, 0).take(order, 1),
+                        M.take(i, 0).take(i, 1), d[i])
     if sc is not None:
         sb, si = sc[b], sc[i]
         Kbb = Kbb * np.multiply.outer(sb, sb)
-        Mb = Mb * np.multiply.outer(sb, sc)
+        Mb = Mb * np.multiply.outer(sb, sc[order])
         Mii = Mii * np.multiply.outer(si, si)
         di = di * (si * si)
     Lb, info = potrf(Kbb, lower=1, clean=1)
     if info != 0:
         return None
-    Cbb, info = sygst(Mb.take(b, 1), Lb, itype=1, lower=1)
-    _lapack_ok(info, "sygst")
-    W, info = trtrs(Lb, Mb.take(i, 1), lower=1)  # L_b^-1 M_bi
-    _lapack_ok(info, "trtrs")
+    # the standard form's boundary columns by two triangular solves (BLAS trsm): first
+    # W^T = M_b.^T L_b^-T, then C_bb = L_b^-1 (W^T)_b = L_b^-1 M_bb L_b^-T; sygst and a
+    # trtrs did the same in 155 us against 106 on the 6-UPS's 78 boundary rows (one
+    # BLAS thread), the same standard form to 5e-21 of its largest entry
+    Wt = lapack.trsm(1.0, Lb, Mb.T, side=1, lower=1, trans_a=1)  # (N, nb) M_.b L_b^-T
     r = 1.0 / np.sqrt(di)
-    C = np.zeros((N, N))  # _largest reads the lower triangle
-    C[:nb, :nb] = Cbb
-    C[nb:, :nb] = (W * r).T
+    C = np.empty((N, N))  # _largest reads the lower triangle (the upper is left as is)
+    C[:nb, :nb] = lapack.trsm(1.0, Lb, Wt[:nb], lower=1)
+    C[nb:, :nb] = Wt[nb:] * r[:, None]
     C[nb:, nb:] = Mii * np.multiply.outer(r, r)
     w, Y = _largest(C, k, lapack)
     Xb, info = trtrs(Lb, Y[:nb], lower=1, trans=1)
