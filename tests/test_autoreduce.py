@@ -129,24 +129,42 @@ def test_truncation_memo_shares_equal_links_family_with_the_same_numbers() -> No
         assert len({id(b.reduction) for b in shared}) == 1
 
 
-def test_residual_model_is_the_galerkin_projection_on_its_vectors() -> None:
+@pytest.mark.parametrize("elements", [None, 100])
+def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int | None
+                                                                   ) -> None:
     """pinflex.core.families.residual_model's matrices, made from the family's spectrum,
     are the projection of the link's own mesh on [static modes, k modes, F_r B] built here
     from K_ii solves: the same free-free spectrum (to 1e-9; the two routes differ by
-    round-off only). All 12 residual directions kept, so the subspace is not a choice."""
+    round-off only). All 12 residual directions kept, so the subspace is not a choice.
+    With 100 elements per link (594 interior DOFs, above DENSE_MAX) the family has only its
+    first FAMILY_MAX modes, from a sparse solve: its vectors come from the sums over the
+    whole spectrum (LinkReduction.tail, .static), and are the same projection to the
+    round-off of that stiffer interior (below)."""
     import scipy.linalg as sla
 
     from pinflex.core.assembly.links import local_link_matrices
-    from pinflex.core.families import residual_directions, residual_model, with_residual
+    from pinflex.core.families import (
+        FAMILY_MAX,
+        residual_directions,
+        residual_model,
+        with_residual,
+    )
     from pinflex.options import Options
     from pinflex.robot.structure import structure_at
 
     robot = pinflex.load("fivebar")
     q = pinflex.solve_pose(robot).q
-    meshed = {b.name: b for b in structure_at(robot, q, Options(reduce=False)).beams}
-    for b in structure_at(robot, q, Options()).beams:
+    meshed = {b.name: b for b in structure_at(robot, q, Options(reduce=False,
+                                                                 elements=elements)).beams}
+    for b in structure_at(robot, q, Options(elements=elements)).beams:
         if b.reduction is None:
             continue
+        partial = b.reduction.static is not None  # the sparse family's data
+        assert partial == (elements is not None)
+        assert not partial or b.reduction.omega2.size == FAMILY_MAX
+        # a partial family keeps residual vectors with no mode only (its forms would
+        # cancel: pinflex.core.families.residual_directions)
+        assert not partial or residual_directions(b, 2) == 0
         K, M = local_link_matrices(meshed[b.name])
         ends = [int(np.argmin(np.linalg.norm(meshed[b.name].nodes - p, axis=1)))
                 for p in b.nodes]
@@ -155,7 +173,7 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors() -> None:
         Kii, Mii = K[np.ix_(it, it)], M[np.ix_(it, it)]
         psi = -np.linalg.solve(Kii, K[np.ix_(it, bd)])
         w2, phi = sla.eigh(Kii, Mii)
-        for k in (0, 2):
+        for k in (0,) if partial else (0, 2):
             assert residual_directions(b, k) == 12
             Bm = Mii @ psi + M[np.ix_(it, bd)]
             X = np.linalg.solve(Kii, Bm) - phi[:, :k] @ ((phi[:, :k].T @ Bm) / w2[:k, None])
@@ -169,12 +187,19 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors() -> None:
             link = with_residual(b, model)
             assert link.n_internal == k + 12 and link.local_K is not None
             got = sla.eigh(link.local_K, link.local_M, eigvals_only=True)[6:]
-            assert np.allclose(got, ref, rtol=1e-9)
+            rel = np.abs(got / ref - 1)
+            if partial:  # cond(K_ii) = 5e9: the two routes' K_ii solves differ by 3e-10
+                # (measured), which the vectors' own (top) modes amplify: 3e-7 there,
+                # 6e-9 on the link's first 12
+                assert rel[:12].max() <= 1e-7 and rel.max() <= 5e-6, rel
+            else:
+                assert rel.max() <= 1e-9, rel
             # the shapes on the link's mesh (what the viewer draws) are those coordinates'
             assert link.recovery is not None
             R = link.recovery[1]
             for A, Ar in ((K, link.local_K), (M, link.local_M)):
-                assert np.allclose(R.T @ A @ R, Ar, rtol=0, atol=1e-9 * np.abs(Ar).max())
+                err = np.abs(R.T @ A @ R - Ar).max() / np.abs(Ar).max()
+                assert err <= (1e-8 if partial else 1e-9)  # measured 1.4e-9 and 2e-10
 
 
 @pytest.mark.parametrize("name", ["stewart", "fivebar", "3t1r"])

@@ -55,3 +55,26 @@ def test_finely_meshed_links_reduced_by_sparse_lanczos() -> None:
     assert fam and all(b.reduction.omega2.size <= FAMILY_MAX for b in fam)
     rel = np.abs(auto.frequencies_hz / full.frequencies_hz - 1.0)
     assert np.all(rel <= auto.error_estimate), (rel, auto.error_estimate)
+
+
+def test_finely_meshed_links_keep_residual_vectors() -> None:
+    """The 6-UPS meshed finely (100 elements per leg link, 7206 DOFs) gets the model its
+    bundled mesh gets: no fixed-interface mode and 5 residual vectors per link, made from
+    two more K_ii solves of the sparse family (138 DOFs; modes alone kept 150, 30 times
+    less accurate: 2.2e-5 against 6.9e-7 measured). Reference: the same mesh unreduced;
+    each frequency within its stated bound, give or take the reference's own round-off,
+    measured as the split of the home pose's first pair (double by symmetry; its sparse
+    solve splits it by 5e-8)."""
+    robot = pinflex.load("stewart")
+    auto = pinflex.modes(robot, n=8, elements=100)
+    full = pinflex.modes(robot, n=8, elements=100, reduce=False)
+    fam = [b for b in auto.assembly.structure.beams if b.reduction is not None]
+    assert fam and all(b.reduction.static is not None and b.reduction.V is not None
+                       and b.n_internal == 5 for b in fam)
+    assert auto.dofs == pinflex.modes(robot, n=8).dofs == 138
+    f = full.frequencies_hz
+    noise = abs(f[1] - f[0]) / f[0]
+    assert noise < 1e-6  # the pair is a pair
+    rel = np.abs(auto.frequencies_hz / f - 1.0)
+    assert np.all(rel <= auto.error_estimate + 2 * noise), (rel, auto.error_estimate, noise)
+    assert rel.max() <= 2e-6

@@ -403,7 +403,7 @@ def _predicted_forms(red: LinkReduction, k: int, ul: FloatArray, theta: FloatArr
     u_p`` with ``u_p = P u``, ``u_o = u - u_p``; ``ul``: (L, nb, n) the boundary motions of
     the family's L links (local axes).
     """
-    _, E, E1, E2 = tail_forms(red, k)
+    E, E1, E2 = tail_forms(red, k)
     lam, U = residual_basis(E)
     L = ul.shape[0]
     # the motions in the directions, largest first: (nb, L n), link after link

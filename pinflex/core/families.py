@@ -5,8 +5,10 @@ fixed-interface modes (the first :data:`FAMILY_MAX` for a finely meshed link), i
 ascending frequency, so keeping the first ``k`` modes is taking a leading block
 (:func:`truncate`). With it comes the data of the error bound
 (:class:`~pinflex.core.structure.LinkReduction`) that :mod:`pinflex.core.autoreduce` uses.
-From a family's whole spectrum, :func:`residual_model` keeps fewer modes and residual
-vectors (the interior's static response to the inertia the kept modes leave) instead.
+From a family's whole spectrum (or, for a finely meshed link, from its first modes and
+the sums over its whole spectrum that ``K_ii`` solves give), :func:`residual_model` keeps
+fewer modes and residual vectors (the interior's static response to the inertia the kept
+modes leave) instead.
 """
 
 from __future__ import annotations
@@ -81,7 +83,9 @@ def craig_bampton_family(
         hit = cache.get(key)
         if hit is None:
             hit = craig_bampton_family(Kc, Mc, boundary)
-            for arr in (*hit[:3], hit[3].omega2, hit[3].G, hit[3].C):
+            red = hit[3]
+            for arr in (*hit[:3], red.omega2, red.G, red.C,
+                        *(x for x in (red.tail, red.static) if x is not None)):
                 arr.flags.writeable = False
             cache[key] = hit
         return cast("tuple[FloatArray, FloatArray, FloatArray, LinkReduction]", hit)
@@ -110,7 +114,8 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     A dense eigendecomposition of a 12 000-DOF interior (2 000 elements) takes minutes and
     gigabytes; its matrices are banded, so a sparse LU and shift-invert Lanczos give the
     static modes and the first :data:`FAMILY_MAX` fixed-interface modes in a fraction of
-    a second. The error bound uses the next eigenvalue as its cut.
+    a second. The error bound uses the next eigenvalue as its cut; the residual vectors
+    (:func:`residual_model`) use the sums over the whole spectrum that two more solves give.
     """
     Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
     Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
@@ -130,15 +135,26 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
     cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
     B = Mii @ psi + Mib
-    return _reduced(Ks, Ms, b, i, psi, phi, B, lu.solve(B), w2, cut)
+    KiiB = lu.solve(B)
+    # what the modes not computed add to the residual vectors' forms: the sums over the
+    # whole spectrum, c_j^T c_j / omega_j^4 = (K^-1 B)^T M (K^-1 B) and the same with
+    # / omega_j^6 = (M K^-1 B)^T K^-1 (M K^-1 B), two solves more
+    MKB = Mii @ KiiB
+    tail = np.stack([_sym(KiiB.T @ MKB), _sym(MKB.T @ lu.solve(MKB))])
+    static = np.zeros((K.shape[0], b.size))
+    static[i] = KiiB
+    return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static)
 
 
 def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: FloatArray,
-             phi: FloatArray, B: FloatArray, KiiB: FloatArray, w2: FloatArray, cut: float
+             phi: FloatArray, B: FloatArray, KiiB: FloatArray, w2: FloatArray, cut: float,
+             tail: FloatArray | None = None, static: FloatArray | None = None
              ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """The family's matrices from its static modes ``psi`` and fixed-interface modes ``phi``.
 
-    ``B = M_ii psi + M_ib`` and ``KiiB = K_ii^-1 B`` give the error-estimate data. The
+    ``B = M_ii psi + M_ib`` and ``KiiB = K_ii^-1 B`` give the error-estimate data (with
+    ``tail`` and ``static`` of :class:`~pinflex.core.structure.LinkReduction` for a family
+    with only its first modes). The
     boundary-modal coupling of ``Kr`` and the off-diagonal of its modal block vanish in
     theory: their rounding is removed, so that the solver sees a modal block that is
     exactly diagonal (:func:`pinflex.core.solvers.modal._dense` uses it).
@@ -156,7 +172,8 @@ def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: Fl
     Kr[nb:, :nb] = 0.0
     Kr[nb:, nb:] = np.diag(np.diag(Kr[nb:, nb:]))
     G = B.T @ KiiB
-    red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
+    red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B, tail=tail,
+                        static=static)
     return Kr, Mr, T, red
 
 
@@ -206,8 +223,8 @@ def truncate(b: Beam, k: int,
         d = n_boundary(b) + k
         hit = (b.local_K, b.local_M, b.local_K[:d, :d], b.local_M[:d, :d], evolve(
             red, omega2=red.omega2[:k], C=red.C[:k],
-            cut=float(red.omega2[k]) if k < red.omega2.size else float("inf"),
-            V=None, Q=None))  # modes only
+            cut=float(red.omega2[k]) if k < red.omega2.size else red.cut,
+            V=None, Q=None))  # modes only (every mode of a partial family: its own cut)
         if memo is not None:
             memo[key] = hit
     rec = None
@@ -220,12 +237,21 @@ def truncate(b: Beam, k: int,
 def residual_directions(b: Beam, k: int) -> int:
     """Residual vectors a link could carry with ``k`` modes kept (0: none).
 
-    Only a family with its whole fixed-interface spectrum (every link but a finely meshed
-    one, :data:`FAMILY_MAX`) gives the residual vectors exactly; at most one per boundary
-    DOF, and no more than the modes left out.
+    A family with its whole fixed-interface spectrum gives the residual vectors from it; a
+    finely meshed link's (:data:`FAMILY_MAX` modes) from its ``tail`` and ``static`` data,
+    with no mode kept only (``k = 0``: its forms are ``G`` and ``tail`` themselves). With
+    modes kept, a partial family's forms would be the whole spectrum's sums less the
+    kept modes', which cancel: on the five-bar with 100 elements per link (``K_ii`` of
+    condition 5e9) the model then differed from the whole spectrum's by 2e-6 on the link's
+    first frequencies with 2 modes kept, 7e-4 with 6, where with none it is 5e-9. At most
+    one vector per boundary DOF, and no more than the modes left out.
     """
     red = b.reduction
-    if red is None or b.local_K is None or math.isfinite(red.cut):
+    if red is None or b.local_K is None:
+        return 0
+    if red.static is not None:  # partial spectrum: no mode kept (see above)
+        return min(n_boundary(b), red.static.shape[0] - n_boundary(b)) if k == 0 else 0
+    if math.isfinite(red.cut):
         return 0
     return max(0, min(n_boundary(b), red.omega2.size - k))
 
@@ -289,7 +315,7 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     Kf, Mf = cast(FloatArray, b.local_K), cast(FloatArray, b.local_M)
     nb = n_boundary(b)
     d = nb + k
-    X, E, E1, E2 = tail_forms(red, k)
+    E, E1, E2 = tail_forms(red, k)
     lam, U = residual_basis(E)
     live = int(np.count_nonzero(lam > 1e-12 * max(float(lam[0]), 1e-300)))
     r = whole_directions(lam, min(r, live))
@@ -311,7 +337,7 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     rec = None
     if b.recovery is not None:
         T = b.recovery[1]
-        rec = np.hstack([T[:, :d], T[:, d:] @ (X @ V)])
+        rec = np.hstack([T[:, :d], residual_shapes(red, T, k) @ V])
     Q = np.block([[E, -E1], [-E1, E2]])  # the bound's form over [d; theta a]
     for arr in (Kr, Mr, V, Q, *(() if rec is None else (rec,))):
         arr.flags.writeable = False
@@ -319,19 +345,38 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
                                                cut=float(red.omega2[k]), V=V, Q=Q), rec)
 
 
-def tail_forms(red: LinkReduction, k: int
-               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The residual vectors of a whole family keeping ``k`` modes, and their three forms.
+def tail_forms(red: LinkReduction, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The three forms of a family's residual vectors with ``k`` modes kept.
 
-    Returns:
-        ``X`` (modes left out, nb): the vectors in the fixed-interface modal basis, each
-        mode ``j`` left out scaled by ``c_j / omega_j^2``; and ``E``, ``E1``, ``E2`` (nb, nb):
-        ``sum c_j^T c_j / omega_j^(2, 4, 6)`` over the modes left out (``E = X^T K X``,
-        ``E1 = X^T M X``).
+    ``E``, ``E1``, ``E2`` (nb, nb): ``sum c_j^T c_j / omega_j^(2, 4, 6)`` over the modes left
+    out (``E = X^T K X``, ``E1 = X^T M X`` for the vectors ``X``). Summed over the tail of a
+    whole spectrum; for a family with only its first modes and none kept, the sums over
+    the whole spectrum (``G`` and ``tail``; see :func:`residual_directions`).
+
+    Raises:
+        ModelError: a family with part of its spectrum and ``k > 0``.
     """
+    if red.tail is not None:
+        if k:
+            raise ModelError(f"residual vectors of a partial family with {k} modes kept: "
+                             f"only with none (see residual_directions)")
+        return red.G, red.tail[0], red.tail[1]
     c, w = red.C[k:], red.omega2[k:]
     X = c / w[:, None]
-    return X, _sym(c.T @ X), _sym(X.T @ X), _sym(X.T @ (X / w[:, None]))
+    return _sym(c.T @ X), _sym(X.T @ X), _sym(X.T @ (X / w[:, None]))
+
+
+def residual_shapes(red: LinkReduction, T: FloatArray, k: int) -> FloatArray:
+    """(n, nb) the residual vectors ``X = F_r B`` of a family keeping ``k`` modes, on its mesh.
+
+    ``T``: the family's recovery matrix (boundary columns, then its modes' shapes). From a
+    whole spectrum, each mode left out ``j`` scaled by ``c_j / omega_j^2``; for a partial
+    family (no mode kept), ``K_ii^-1 B`` itself (``static``).
+    """
+    if red.static is not None:
+        return red.static
+    nb = red.C.shape[1]
+    return T[:, nb + k :] @ (red.C[k:] / red.omega2[k:, None])
 
 
 def residual_basis(E: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -87,6 +87,12 @@ class LinkReduction:
             ``E2`` the sums of ``c_j^T c_j / omega_j^2``, ``/ omega_j^4`` and
             ``/ omega_j^6`` over the modes not kept (``c_j`` the row of ``Phi^T B`` of
             mode ``j``).
+        tail: for a family with only its first modes (a finely meshed link,
+            :data:`pinflex.core.families.FAMILY_MAX`), (2, nb, nb) the sums of ``c_j^T
+            c_j / omega_j^4`` and ``/ omega_j^6`` over its whole spectrum (``G`` is the
+            one of ``/ omega_j^2``), found by ``K_ii`` solves; None otherwise.
+        static: with ``tail``, (n, nb) ``K_ii^-1 B`` on the mesh's DOFs (zero on the
+            boundary): the residual vectors' shapes on the mesh are drawn from it.
     """
 
     omega2: FloatArray
@@ -95,6 +101,8 @@ class LinkReduction:
     C: FloatArray
     V: FloatArray | None = None
     Q: FloatArray | None = None
+    tail: FloatArray | None = None
+    static: FloatArray | None = None
 
     def residual_form(self) -> FloatArray:
         """(nb, nb) ``E``: the part of ``G`` the kept modes do not represent."""
