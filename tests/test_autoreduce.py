@@ -190,7 +190,7 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
             rel = np.abs(got / ref - 1)
             if partial:  # cond(K_ii) = 5e9: the two routes' K_ii solves differ by 3e-10
                 # (measured), which the vectors' own (top) modes amplify: 3e-7 there,
-                # 6e-9 on the link's first 12
+                # 3e-8 on the link's first 12
                 assert rel[:12].max() <= 1e-7 and rel.max() <= 5e-6, rel
             else:
                 assert rel.max() <= 1e-9, rel

@@ -104,10 +104,6 @@ class LinkReduction:
     tail: FloatArray | None = None
     static: FloatArray | None = None
 
-    def residual_form(self) -> FloatArray:
-        """(nb, nb) ``E``: the part of ``G`` the kept modes do not represent."""
-        return self.G - self.C.T @ (self.C / self.omega2[:, None])
-
 
 @dataclass(frozen=True)
 class Beam:
