@@ -138,8 +138,8 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
     round-off only). All 12 residual directions kept, so the subspace is not a choice.
     With 100 elements per link (594 interior DOFs, above DENSE_MAX) the family has only its
     first FAMILY_MAX modes, from a sparse solve: its vectors come from the sums over the
-    whole spectrum (LinkReduction.tail, .static), and are the same projection to the
-    round-off of that stiffer interior (below)."""
+    whole spectrum and the modes' share of them (LinkReduction.tail, .static), and are the
+    same projection to the round-off of that stiffer interior (below)."""
     import scipy.linalg as sla
 
     from pinflex.core.assembly.links import local_link_matrices
@@ -162,9 +162,6 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
         partial = b.reduction.static is not None  # the sparse family's data
         assert partial == (elements is not None)
         assert not partial or b.reduction.omega2.size == FAMILY_MAX
-        # a partial family keeps residual vectors with no mode only (its forms would
-        # cancel: pinflex.core.families.residual_directions)
-        assert not partial or residual_directions(b, 2) == 0
         K, M = local_link_matrices(meshed[b.name])
         ends = [int(np.argmin(np.linalg.norm(meshed[b.name].nodes - p, axis=1)))
                 for p in b.nodes]
@@ -173,7 +170,7 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
         Kii, Mii = K[np.ix_(it, it)], M[np.ix_(it, it)]
         psi = -np.linalg.solve(Kii, K[np.ix_(it, bd)])
         w2, phi = sla.eigh(Kii, Mii)
-        for k in (0,) if partial else (0, 2):
+        for k in (0, 2):
             assert residual_directions(b, k) == 12
             Bm = Mii @ psi + M[np.ix_(it, bd)]
             X = np.linalg.solve(Kii, Bm) - phi[:, :k] @ ((phi[:, :k].T @ Bm) / w2[:k, None])
@@ -189,8 +186,8 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
             got = sla.eigh(link.local_K, link.local_M, eigvals_only=True)[6:]
             rel = np.abs(got / ref - 1)
             if partial:  # cond(K_ii) = 5e9: the two routes' K_ii solves differ by 3e-10
-                # (measured), which the vectors' own (top) modes amplify: 3e-7 there,
-                # 3e-8 on the link's first 12
+                # (measured), which the vectors' own (top) modes amplify: 3e-7 to 5e-7
+                # there, 6e-9 to 3e-8 on the link's first 12 (k = 2, 0)
                 assert rel[:12].max() <= 1e-7 and rel.max() <= 5e-6, rel
             else:
                 assert rel.max() <= 1e-9, rel
@@ -199,25 +196,30 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
             R = link.recovery[1]
             for A, Ar in ((K, link.local_K), (M, link.local_M)):
                 err = np.abs(R.T @ A @ R - Ar).max() / np.abs(Ar).max()
-                assert err <= (1e-8 if partial else 1e-9)  # measured 1.4e-9 and 2e-10
+                assert err <= (1e-7 if partial else 1e-9)  # measured 1.8e-8 and 2e-10
 
 
-@pytest.mark.parametrize("name", ["stewart", "fivebar", "3t1r"])
-def test_residual_vectors_bound_holds_at_tight_tolerance(name: str) -> None:
+@pytest.mark.parametrize("name, elements", [("stewart", None), ("fivebar", None),
+                                            ("3t1r", None), ("fivebar", 100)])
+def test_residual_vectors_bound_holds_at_tight_tolerance(name: str, elements: int | None
+                                                         ) -> None:
     """With tolerance=1e-6 the sizing keeps residual vectors (pinflex.core.autoreduce.Sizing)
-    and every mode, at two poses, is within its stated bound of the full mesh as given."""
+    and every mode, at two poses, is within its stated bound of the full mesh as given;
+    also with links meshed finely (100 elements: the sparse families' vectors, with the
+    modes kept that the five-bar's band needs)."""
     from pinflex.analysis import reduction_sizing
 
     robot = pinflex.load(name)
-    opts = pinflex.Options(tolerance=1e-6)
+    opts = pinflex.Options(tolerance=1e-6, elements=elements)
     sizing = reduction_sizing(robot, 8, opts)
     assert sizing is not None and sizing.residual  # type: ignore[attr-defined]
+    assert elements is None or min(sizing.values()) > 0  # modes and vectors together
     values = [0.0, 0.01] if name == "stewart" else [0.0, 0.1]
     act = robot.actuated[0]
     for v in values:
         pose = {act: v}
         auto = pinflex.modes(robot, pose, n=8, options=opts)
-        full = pinflex.modes(robot, pose, n=8, reduce=False)
+        full = pinflex.modes(robot, pose, n=8, elements=elements, reduce=False)
         err = np.abs(auto.frequencies_hz / full.frequencies_hz - 1)
         assert np.all(err <= auto.error_estimate + 1e-12), (err, auto.error_estimate)
         assert np.all(auto.error_estimate <= 1e-6)

@@ -43,16 +43,20 @@ def test_reduced_links_are_drawn_with_their_interior_motion(name: str) -> None:
 def test_finely_meshed_links_reduced_by_sparse_lanczos() -> None:
     """A link meshed finely (100 elements: 594 interior DOFs, above the dense threshold)
     keeps its first fixed-interface modes from a sparse shift-invert solve instead of a
-    dense eigendecomposition of its whole interior (minutes at 2 000 elements). Reference:
-    the same mesh unreduced (reduce=False); each frequency is within the error estimate
-    the result states (measured: 5e-6 against an estimate of 1e-5 on mode 4)."""
+    dense eigendecomposition of its whole interior (minutes at 2 000 elements), and
+    residual vectors beside the modes its band needs, as a coarser mesh's links do: the
+    model is as small as the bundled mesh's (59 DOFs at n=10, where modes alone kept 71).
+    Reference: the same mesh unreduced (reduce=False); each frequency is within the error
+    estimate the result states."""
     from pinflex.core.families import FAMILY_MAX
 
     robot = pinflex.load("fivebar")
-    auto = pinflex.modes(robot, n=6, elements=100)
-    full = pinflex.modes(robot, n=6, elements=100, reduce=False)
+    auto = pinflex.modes(robot, n=10, elements=100)
+    full = pinflex.modes(robot, n=10, elements=100, reduce=False)
     fam = [b for b in auto.assembly.structure.beams if b.reduction is not None]
     assert fam and all(b.reduction.omega2.size <= FAMILY_MAX for b in fam)
+    assert all(b.reduction.V is not None and b.reduction.omega2.size > 0 for b in fam)
+    assert auto.dofs == pinflex.modes(robot, n=10).dofs == 59
     rel = np.abs(auto.frequencies_hz / full.frequencies_hz - 1.0)
     assert np.all(rel <= auto.error_estimate), (rel, auto.error_estimate)
 
@@ -60,7 +64,7 @@ def test_finely_meshed_links_reduced_by_sparse_lanczos() -> None:
 def test_finely_meshed_links_keep_residual_vectors() -> None:
     """The 6-UPS meshed finely (100 elements per leg link, 7206 DOFs) gets the model its
     bundled mesh gets: no fixed-interface mode and 5 residual vectors per link, made from
-    two more K_ii solves of the sparse family (138 DOFs; modes alone kept 150, 30 times
+    the sparse family's K_ii solves (138 DOFs; modes alone kept 150, 30 times
     less accurate: 2.2e-5 against 6.9e-7 measured). Reference: the same mesh unreduced;
     each frequency within its stated bound, give or take the reference's own round-off,
     measured as the split of the home pose's first pair (double by symmetry; its sparse

@@ -26,7 +26,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from pinflex.core.storage import DENSE_MAX
-from pinflex.core.structure import Beam, LinkReduction, evolve
+from pinflex.core.structure import Beam, LinkReduction, SpectrumTail, evolve
 from pinflex.errors import AnalysisError, ModelError
 
 FloatArray = NDArray[np.float64]
@@ -84,8 +84,10 @@ def craig_bampton_family(
         if hit is None:
             hit = craig_bampton_family(Kc, Mc, boundary)
             red = hit[3]
-            for arr in (*hit[:3], red.omega2, red.G, red.C,
-                        *(x for x in (red.tail, red.static) if x is not None)):
+            tail = () if red.tail is None else (red.tail.H1, red.tail.H2, red.tail.P1,
+                                                red.tail.P2, red.tail.P3)
+            for arr in (*hit[:3], red.omega2, red.G, red.C, *tail,
+                        *(() if red.static is None else (red.static,))):
                 arr.flags.writeable = False
             cache[key] = hit
         return cast("tuple[FloatArray, FloatArray, FloatArray, LinkReduction]", hit)
@@ -115,7 +117,7 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     gigabytes; its matrices are banded, so a sparse LU and shift-invert Lanczos give the
     static modes and the first :data:`FAMILY_MAX` fixed-interface modes in a fraction of
     a second. The error bound uses the next eigenvalue as its cut; the residual vectors
-    (:func:`residual_model`) use the sums over the whole spectrum that two more solves give.
+    (:func:`residual_model`) use the sums over the whole spectrum that one more solve gives.
     """
     Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
     Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
@@ -136,11 +138,13 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
     B = Mii @ psi + Mib
     KiiB = lu.solve(B)
-    # what the modes not computed add to the residual vectors' forms: the sums over the
-    # whole spectrum, c_j^T c_j / omega_j^4 = (K^-1 B)^T M (K^-1 B) and the same with
-    # / omega_j^6 = (M K^-1 B)^T K^-1 (M K^-1 B), two solves more
+    # the residual vectors' forms over the whole spectrum, from one solve more, and the
+    # share of the modes at hand (SpectrumTail)
     MKB = Mii @ KiiB
-    tail = np.stack([_sym(KiiB.T @ MKB), _sym(MKB.T @ lu.solve(MKB))])
+    S2 = lu.solve(MKB)
+    MPhi = Mii @ phi
+    tail = SpectrumTail(H1=_sym(KiiB.T @ MKB), H2=_sym(MKB.T @ S2), P1=MPhi.T @ KiiB,
+                        P2=_sym(phi.T @ MPhi), P3=MPhi.T @ S2)
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
     return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static)
@@ -148,7 +152,7 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
 
 def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: FloatArray,
              phi: FloatArray, B: FloatArray, KiiB: FloatArray, w2: FloatArray, cut: float,
-             tail: FloatArray | None = None, static: FloatArray | None = None
+             tail: SpectrumTail | None = None, static: FloatArray | None = None
              ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """The family's matrices from its static modes ``psi`` and fixed-interface modes ``phi``.
 
@@ -238,19 +242,17 @@ def residual_directions(b: Beam, k: int) -> int:
     """Residual vectors a link could carry with ``k`` modes kept (0: none).
 
     A family with its whole fixed-interface spectrum gives the residual vectors from it; a
-    finely meshed link's (:data:`FAMILY_MAX` modes) from its ``tail`` and ``static`` data,
-    with no mode kept only (``k = 0``: its forms are ``G`` and ``tail`` themselves). With
-    modes kept, a partial family's forms would be the whole spectrum's sums less the
-    kept modes', which cancel: on the five-bar with 100 elements per link (``K_ii`` of
-    condition 5e9) the model then differed from the whole spectrum's by 2e-6 on the link's
-    first frequencies with 2 modes kept, 7e-4 with 6, where with none it is 5e-9. At most
-    one vector per boundary DOF, and no more than the modes left out.
+    finely meshed link's (:data:`FAMILY_MAX` modes) from its ``tail`` and ``static`` data
+    (:class:`~pinflex.core.structure.SpectrumTail`), with fewer modes kept than it has. At
+    most one vector per boundary DOF, and no more than the modes left out.
     """
     red = b.reduction
     if red is None or b.local_K is None:
         return 0
-    if red.static is not None:  # partial spectrum: no mode kept (see above)
-        return min(n_boundary(b), red.static.shape[0] - n_boundary(b)) if k == 0 else 0
+    if red.static is not None:  # partial spectrum: the interior's size bounds the modes
+        if k >= red.omega2.size:
+            return 0
+        return max(0, min(n_boundary(b), red.static.shape[0] - n_boundary(b) - k))
     if math.isfinite(red.cut):
         return 0
     return max(0, min(n_boundary(b), red.omega2.size - k))
@@ -350,17 +352,19 @@ def tail_forms(red: LinkReduction, k: int) -> tuple[FloatArray, FloatArray, Floa
 
     ``E``, ``E1``, ``E2`` (nb, nb): ``sum c_j^T c_j / omega_j^(2, 4, 6)`` over the modes left
     out (``E = X^T K X``, ``E1 = X^T M X`` for the vectors ``X``). Summed over the tail of a
-    whole spectrum; for a family with only its first modes and none kept, the sums over
-    the whole spectrum (``G`` and ``tail``; see :func:`residual_directions`).
-
-    Raises:
-        ModelError: a family with part of its spectrum and ``k > 0``.
+    whole spectrum; for a family with only its first modes, the products of its vectors
+    ``X = S - Phi_k a`` (``a = C_k / omega_k^2``, ``S = K_ii^-1 B``) expanded on the
+    :class:`~pinflex.core.structure.SpectrumTail`: ``E = X^T (B - M Phi_k C_k)``,
+    ``E1 = X^T M X``, ``E2 = X^T M (S2 - Phi_k C_k / omega_k^4)``.
     """
-    if red.tail is not None:
-        if k:
-            raise ModelError(f"residual vectors of a partial family with {k} modes kept: "
-                             f"only with none (see residual_directions)")
-        return red.G, red.tail[0], red.tail[1]
+    t = red.tail
+    if t is not None:
+        c, w = red.C[:k], red.omega2[:k]
+        a, a2 = c / w[:, None], c / (w * w)[:, None]
+        P1, P2, P3 = t.P1[:k], t.P2[:k, :k], t.P3[:k]
+        return (_sym(red.G - P1.T @ c - a.T @ c + a.T @ (P2 @ c)),
+                _sym(t.H1 - P1.T @ a - a.T @ P1 + a.T @ (P2 @ a)),
+                _sym(t.H2 - P1.T @ a2 - a.T @ P3 + a.T @ (P2 @ a2)))
     c, w = red.C[k:], red.omega2[k:]
     X = c / w[:, None]
     return _sym(c.T @ X), _sym(X.T @ X), _sym(X.T @ (X / w[:, None]))
@@ -371,11 +375,11 @@ def residual_shapes(red: LinkReduction, T: FloatArray, k: int) -> FloatArray:
 
     ``T``: the family's recovery matrix (boundary columns, then its modes' shapes). From a
     whole spectrum, each mode left out ``j`` scaled by ``c_j / omega_j^2``; for a partial
-    family (no mode kept), ``K_ii^-1 B`` itself (``static``).
+    family, ``K_ii^-1 B`` (``static``) less the kept modes so scaled.
     """
-    if red.static is not None:
-        return red.static
     nb = red.C.shape[1]
+    if red.static is not None:
+        return red.static - T[:, nb : nb + k] @ (red.C[:k] / red.omega2[:k, None])
     return T[:, nb + k :] @ (red.C[k:] / red.omega2[k:, None])
 
 

@@ -62,6 +62,34 @@ MASS_MODELS = ("consistent", "lumped")
 
 
 @dataclass(frozen=True)
+class SpectrumTail:
+    """What a family with only its first ``m`` modes needs for its residual vectors.
+
+    A finely meshed link (:data:`pinflex.core.families.FAMILY_MAX`) has no whole spectrum
+    to sum its residual vectors' forms over. ``K_ii`` solves give ``S = K_ii^-1 B`` and
+    ``S2 = K_ii^-1 M_ii S``, whose products are the sums over the whole spectrum; the
+    modes it has, ``Phi``, give the share of any ``k`` kept modes. That share is computed
+    with the modes as they are (their round-off consistent with ``S``'s): through the exact
+    identities (``P1 = C / omega^2``, ``P2 = I``, ``P3 = C / omega^4``) the forms of a few
+    kept modes cancel to a few digits (measured: 7e-4 on the link's spectrum with 6 modes
+    kept, 100 elements per link; through these, within 2e-8).
+
+    Attributes:
+        H1: (nb, nb) ``S^T M_ii S``: the sum of ``c_j^T c_j / omega_j^4`` over every mode.
+        H2: (nb, nb) ``S^T M_ii S2``: the same with ``/ omega_j^6``.
+        P1: (m, nb) ``Phi^T M_ii S``.
+        P2: (m, m) ``Phi^T M_ii Phi``.
+        P3: (m, nb) ``Phi^T M_ii S2``.
+    """
+
+    H1: FloatArray
+    H2: FloatArray
+    P1: FloatArray
+    P2: FloatArray
+    P3: FloatArray
+
+
+@dataclass(frozen=True)
 class LinkReduction:
     """A Craig-Bampton link's fixed-interface spectrum and residual form (local axes).
 
@@ -87,10 +115,8 @@ class LinkReduction:
             ``E2`` the sums of ``c_j^T c_j / omega_j^2``, ``/ omega_j^4`` and
             ``/ omega_j^6`` over the modes not kept (``c_j`` the row of ``Phi^T B`` of
             mode ``j``).
-        tail: for a family with only its first modes (a finely meshed link,
-            :data:`pinflex.core.families.FAMILY_MAX`), (2, nb, nb) the sums of ``c_j^T
-            c_j / omega_j^4`` and ``/ omega_j^6`` over its whole spectrum (``G`` is the
-            one of ``/ omega_j^2``), found by ``K_ii`` solves; None otherwise.
+        tail: for a family with only its first modes (a finely meshed link), what its
+            residual vectors' forms are made from (:class:`SpectrumTail`); None otherwise.
         static: with ``tail``, (n, nb) ``K_ii^-1 B`` on the mesh's DOFs (zero on the
             boundary): the residual vectors' shapes on the mesh are drawn from it.
     """
@@ -101,7 +127,7 @@ class LinkReduction:
     C: FloatArray
     V: FloatArray | None = None
     Q: FloatArray | None = None
-    tail: FloatArray | None = None
+    tail: SpectrumTail | None = None
     static: FloatArray | None = None
 
 
