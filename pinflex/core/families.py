@@ -25,6 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from pinflex.core.reduction import symmetric_part
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, SpectrumTail, evolve
 from pinflex.errors import AnalysisError, ModelError
@@ -143,8 +144,8 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     MKB = Mii @ KiiB
     S2 = lu.solve(MKB)
     MPhi = Mii @ phi
-    tail = SpectrumTail(H1=_sym(KiiB.T @ MKB), H2=_sym(MKB.T @ S2), P1=MPhi.T @ KiiB,
-                        P2=_sym(phi.T @ MPhi), P3=MPhi.T @ S2)
+    tail = SpectrumTail(H1=symmetric_part(KiiB.T @ MKB), H2=symmetric_part(MKB.T @ S2),
+                        P1=MPhi.T @ KiiB, P2=symmetric_part(phi.T @ MPhi), P3=MPhi.T @ S2)
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
     return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static)
@@ -170,13 +171,13 @@ def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: Fl
     T[np.ix_(i, nb + np.arange(k))] = phi
     Kr = T.T @ (K @ T)
     Mr = T.T @ (M @ T)
-    Kr = 0.5 * (Kr + Kr.T)
-    Mr = 0.5 * (Mr + Mr.T)
+    Kr = symmetric_part(Kr)
+    Mr = symmetric_part(Mr)
     Kr[:nb, nb:] = 0.0
     Kr[nb:, :nb] = 0.0
     Kr[nb:, nb:] = np.diag(np.diag(Kr[nb:, nb:]))
     G = B.T @ KiiB
-    red = LinkReduction(omega2=w2, cut=cut, G=0.5 * (G + G.T), C=phi.T @ B, tail=tail,
+    red = LinkReduction(omega2=w2, cut=cut, G=symmetric_part(G), C=phi.T @ B, tail=tail,
                         static=static)
     return Kr, Mr, T, red
 
@@ -202,7 +203,7 @@ def reduction_of(K: FloatArray, M: FloatArray, boundary: list[int], T: FloatArra
     k = phi.shape[1]
     spectrum = sla.eigh(Kii, Mii, eigvals_only=True)
     cut = float(spectrum[k]) if k < spectrum.size else float("inf")
-    return LinkReduction(omega2=spectrum[:k], cut=cut, G=0.5 * (G + G.T), C=phi.T @ B)
+    return LinkReduction(omega2=spectrum[:k], cut=cut, G=symmetric_part(G), C=phi.T @ B)
 
 
 def n_boundary(b: Beam) -> int:
@@ -326,7 +327,7 @@ def residual_model(b: Beam, k: int, r: int) -> ResidualModel | None:
     if r <= 0:
         return None
     U = U[:, :r]
-    mu, W = sla.eigh(_sym(U.T @ E @ U), _sym(U.T @ E1 @ U))
+    mu, W = sla.eigh(symmetric_part(U.T @ E @ U), symmetric_part(U.T @ E1 @ U))
     V = U @ W
     Kr = np.zeros((d + r, d + r))
     Mr = np.zeros((d + r, d + r))
@@ -362,12 +363,13 @@ def tail_forms(red: LinkReduction, k: int) -> tuple[FloatArray, FloatArray, Floa
         c, w = red.C[:k], red.omega2[:k]
         a, a2 = c / w[:, None], c / (w * w)[:, None]
         P1, P2, P3 = t.P1[:k], t.P2[:k, :k], t.P3[:k]
-        return (_sym(red.G - P1.T @ c - a.T @ c + a.T @ (P2 @ c)),
-                _sym(t.H1 - P1.T @ a - a.T @ P1 + a.T @ (P2 @ a)),
-                _sym(t.H2 - P1.T @ a2 - a.T @ P3 + a.T @ (P2 @ a2)))
+        return (symmetric_part(red.G - P1.T @ c - a.T @ c + a.T @ (P2 @ c)),
+                symmetric_part(t.H1 - P1.T @ a - a.T @ P1 + a.T @ (P2 @ a)),
+                symmetric_part(t.H2 - P1.T @ a2 - a.T @ P3 + a.T @ (P2 @ a2)))
     c, w = red.C[k:], red.omega2[k:]
     X = c / w[:, None]
-    return _sym(c.T @ X), _sym(X.T @ X), _sym(X.T @ (X / w[:, None]))
+    return (symmetric_part(c.T @ X), symmetric_part(X.T @ X),
+            symmetric_part(X.T @ (X / w[:, None])))
 
 
 def residual_shapes(red: LinkReduction, T: FloatArray, k: int) -> FloatArray:
@@ -421,10 +423,6 @@ def with_residual(b: Beam, model: ResidualModel) -> Beam:
     return evolve(b, local_K=model.K, local_M=model.M,
                   n_internal=model.K.shape[0] - n_boundary(b), recovery=rec,
                   reduction=model.reduction)
-
-
-def _sym(A: FloatArray) -> FloatArray:
-    return 0.5 * (A + A.T)
 
 
 CLUSTER_RTOL = 1e-6

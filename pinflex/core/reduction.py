@@ -67,7 +67,8 @@ def _dense(a: Any) -> FloatArray:
     return np.asarray(a.toarray() if scipy.sparse.issparse(a) else a, dtype=float)
 
 
-def _sym(a: FloatArray) -> FloatArray:
+def symmetric_part(a: FloatArray) -> FloatArray:
+    """``(a + a^T) / 2``: a product meant symmetric, its rounding made so exactly."""
     return 0.5 * (a + a.T)
 
 
@@ -106,7 +107,7 @@ def _transform(
 
 def _project(a: Any, t: FloatArray) -> FloatArray:
     at = a @ t
-    return _sym(t.T @ np.asarray(at))
+    return symmetric_part(t.T @ np.asarray(at))
 
 
 def guyan(
@@ -144,8 +145,8 @@ def _fixed_interface_modes(kii: Any, mii: Any, n_modes: int) -> tuple[FloatArray
         )
         # Rayleigh-Ritz on the converged vectors: sorts them and makes them exactly
         # M-orthonormal even for repeated eigenvalues.
-        kr = _sym(v.T @ (kii @ v))
-        mr = _sym(v.T @ (mii @ v))
+        kr = symmetric_part(v.T @ (kii @ v))
+        mr = symmetric_part(v.T @ (mii @ v))
         w, q = scipy.linalg.eigh(kr, mr)
         return w, v @ q
     w, v = scipy.linalg.eigh(_dense(kii), _dense(mii), subset_by_index=[0, n_modes - 1])
@@ -270,4 +271,4 @@ def fine_beam(
     R = np.broadcast_to(r, (ne, 3, 3))
     k = beam.assemble_chain(beam.to_world(beam.local_stiffness(props, "euler"), R))
     m = beam.assemble_chain(beam.to_world(beam.local_mass(props, "euler"), R))
-    return _sym(k), _sym(m), nodes
+    return symmetric_part(k), symmetric_part(m), nodes
