@@ -268,13 +268,14 @@ SYTRD_BLOCKED_MIN = 64
 """Fewest rows for which the tridiagonal reduction is given a blocked workspace: below,
 LAPACK's unblocked form is faster, above the blocked one (one BLAS thread, timed on the
 development machine: 41 against 41-48 us at 53 rows, 99 against 88 us at 80, 447 against
-335 us at 150)."""
+338 us at 150)."""
 
 SYTRD_BLOCK = 8
 """Columns per block of the blocked tridiagonal reduction (its workspace is this many
 columns wide, which sets LAPACK's block size): best or within 2 % of the best from 59 to
 450 rows on the development machine (OpenBLAS, one thread), where LAPACK's own choice
-(32) took 10-17 % longer (276 against 326 us at 138 rows, 1963 against 2126 at 300)."""
+(32) took 5-21 % longer (279 against 326 us at 138 rows, 1946 against 2126 at 300, 5976
+against 6249 at 450)."""
 
 _ULP = float(np.finfo(np.float64).eps)
 _SAFMIN = float(np.finfo(np.float64).tiny)
