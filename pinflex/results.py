@@ -310,8 +310,8 @@ def energies(
         bm = a.beam_mats[b.name]
         o = lay.beam_offset[b.name]
         xb = X[o : o + b.size]
-        se = 0.5 * np.einsum("in,ij,jn->n", xb, bm.K, xb)
-        ke = 0.5 * np.einsum("in,ij,jn->n", xb, bm.M, xb)
+        se = 0.5 * np.einsum("in,in->n", xb, bm.K @ xb)  # bm.K: dense or (a fine mesh) CSR
+        ke = 0.5 * np.einsum("in,in->n", xb, bm.M @ xb)
         for k in range(n):
             strain[k][b.name] = float(se[k])
             kinetic[k][b.name] = float(ke[k])

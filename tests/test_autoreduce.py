@@ -142,6 +142,7 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
     same projection to the round-off of that stiffer interior (below)."""
     import scipy.linalg as sla
 
+    from pinflex.core.assembly import dense
     from pinflex.core.assembly.links import local_link_matrices
     from pinflex.core.families import (
         FAMILY_MAX,
@@ -162,7 +163,7 @@ def test_residual_model_is_the_galerkin_projection_on_its_vectors(elements: int 
         partial = b.reduction.static is not None  # the sparse family's data
         assert partial == (elements is not None)
         assert not partial or b.reduction.omega2.size == FAMILY_MAX
-        K, M = local_link_matrices(meshed[b.name])
+        K, M = (dense(A) for A in local_link_matrices(meshed[b.name]))  # CSR above 400
         ends = [int(np.argmin(np.linalg.norm(meshed[b.name].nodes - p, axis=1)))
                 for p in b.nodes]
         bd = np.array([6 * i + d for i in ends for d in range(6)])

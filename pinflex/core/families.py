@@ -40,7 +40,7 @@ Smaller links get every fixed-interface mode (dense)."""
 
 
 def craig_bampton_family(
-    K: FloatArray, M: FloatArray, boundary: list[int],
+    K: Any, M: Any, boundary: list[int],
     cache: MutableMapping[Any, Any] | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
@@ -49,7 +49,8 @@ def craig_bampton_family(
     frequency, so keeping the first ``k`` modes is taking the leading block.
 
     Args:
-        K: (n, n) link stiffness in its local axes.
+        K: (n, n) link stiffness in its local axes (dense, or scipy.sparse above
+            :data:`~pinflex.core.storage.DENSE_MAX` DOFs).
         M: (n, n) link mass.
         boundary: (nb,) boundary DOF indices (attachment nodes' 6 DOFs each).
         cache: the caller's cache (a Robot's): equal links (same ``K``, ``M`` and
@@ -63,6 +64,9 @@ def craig_bampton_family(
     Raises:
         AnalysisError: the boundary does not restrain the link's rigid motions.
     """
+    if sp.issparse(K) and K.shape[0] - len(boundary) <= DENSE_MAX:
+        # just above DENSE_MAX DOFs, a link's interior is not: the dense family
+        K, M = (cast(Any, A).toarray() for A in (K, M))
     if cache is not None:
         big = K.shape[0] - len(boundary) > DENSE_MAX
         Kc: Any
@@ -120,22 +124,9 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     a second. The error bound uses the next eigenvalue as its cut; the residual vectors
     (:func:`residual_model`) use the sums over the whole spectrum that one more solve gives.
     """
-    Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
-    Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
-    Kib, Mib = Ks[i][:, b].toarray(), Ms[i][:, b].toarray()
-    try:
-        lu = spla.splu(Kii)
-    except RuntimeError:  # scipy's "Factor is exactly singular"
-        raise AnalysisError("a link's interior stiffness is singular (its attachment nodes "
-                            "do not restrain its rigid motions)") from None
-    psi = -lu.solve(Kib)
+    Ks, Ms, Kii, Mii, Mib, lu, psi = _sparse_interior(K, M, b, i)
     k = min(FAMILY_MAX, i.size - 2)
-    v0 = np.random.default_rng(0).standard_normal(i.size)  # the same digits at every run
-    inv = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
-    w2, phi = spla.eigsh(Kii, k=k + 1, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
-    order = np.argsort(w2)
-    w2, phi = w2[order], phi[:, order]
-    phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
+    w2, phi = _lowest(Kii, Mii, lu, k + 1)
     cut, w2, phi = float(w2[k]), w2[:k], phi[:, :k]
     B = Mii @ psi + Mib
     KiiB = lu.solve(B)
@@ -149,6 +140,41 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
     return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static)
+
+
+def _sparse_interior(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
+                     ) -> tuple[Any, Any, Any, Any, FloatArray, Any, FloatArray]:
+    """A large link's interior blocks and the LU of ``K_ii``: what its sparse reductions use.
+
+    Returns:
+        ``(K, M)`` as CSR, ``K_ii`` and ``M_ii`` (CSC), ``M_ib`` (dense), the LU of
+        ``K_ii``, and the static modes ``psi = -K_ii^-1 K_ib``.
+
+    Raises:
+        AnalysisError: ``K_ii`` is singular (the boundary does not restrain the link).
+    """
+    Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
+    Kii, Mii = Ks[i][:, i].tocsc(), Ms[i][:, i].tocsc()
+    Kib, Mib = Ks[i][:, b].toarray(), Ms[i][:, b].toarray()
+    try:
+        lu = spla.splu(Kii)
+    except RuntimeError:  # scipy's "Factor is exactly singular"
+        raise AnalysisError("a link's interior stiffness is singular (its attachment nodes "
+                            "do not restrain its rigid motions)") from None
+    return Ks, Ms, Kii, Mii, Mib, lu, -lu.solve(Kib)
+
+
+def _lowest(Kii: Any, Mii: Any, lu: Any, k: int) -> tuple[FloatArray, FloatArray]:
+    """The ``k`` lowest fixed-interface pairs of a large interior, ascending, M-normalised.
+
+    Shift-invert Lanczos about 0 with the LU of ``K_ii`` (from :func:`_sparse_interior`).
+    """
+    v0 = np.random.default_rng(0).standard_normal(Kii.shape[0])  # the same digits each run
+    inv = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
+    w2, phi = spla.eigsh(Kii, k=k, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
+    order = np.argsort(w2)
+    w2, phi = w2[order], phi[:, order]
+    return w2, phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
 
 
 def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: FloatArray,
@@ -182,12 +208,13 @@ def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: Fl
     return Kr, Mr, T, red
 
 
-def reduction_of(K: FloatArray, M: FloatArray, boundary: list[int], T: FloatArray
-                 ) -> LinkReduction:
+def reduction_of(K: Any, M: Any, boundary: list[int], T: FloatArray) -> LinkReduction:
     """The error-estimate data of a Craig-Bampton reduction already made.
 
     Args:
-        K: (n, n) the link's stiffness in its local axes.
+        K: (n, n) the link's stiffness in its local axes (dense, or scipy.sparse for a
+            finely meshed link: its next fixed-interface eigenvalue, the cut, by sparse
+            shift-invert instead of the whole spectrum).
         M: (n, n) the link's mass.
         boundary: (nb,) boundary DOFs, in the order of ``T``'s first columns.
         T: (n, nb + k) the reduction's transformation (static modes, then the k
@@ -197,10 +224,17 @@ def reduction_of(K: FloatArray, M: FloatArray, boundary: list[int], T: FloatArra
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)
     psi, phi = T[i, : b.size], T[i, b.size :]
+    k = phi.shape[1]
+    if sp.issparse(K) and k + 2 <= i.size:
+        _, _, Kii, Mii, Mib, lu, _ = _sparse_interior(K, M, b, i)
+        B = Mii @ psi + Mib
+        w2 = _lowest(Kii, Mii, lu, k + 1)[0]
+        return LinkReduction(omega2=w2[:k], cut=float(w2[k]),
+                             G=symmetric_part(B.T @ lu.solve(B)), C=phi.T @ B)
+    K, M = (A.toarray() if sp.issparse(A) else A for A in (K, M))
     Kii, Mii = K[np.ix_(i, i)], M[np.ix_(i, i)]
     B = Mii @ psi + M[np.ix_(i, b)]
     G = B.T @ sla.cho_solve(sla.cho_factor(Kii), B)
-    k = phi.shape[1]
     spectrum = sla.eigh(Kii, Mii, eigvals_only=True)
     cut = float(spectrum[k]) if k < spectrum.size else float("inf")
     return LinkReduction(omega2=spectrum[:k], cut=cut, G=symmetric_part(G), C=phi.T @ B)

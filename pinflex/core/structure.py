@@ -14,9 +14,10 @@ expressed in world coordinates at the analysed pose.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.inertia import Inertia
@@ -24,6 +25,9 @@ from pinflex.core.sections import Material, Section
 from pinflex.errors import AnalysisError, ModelError
 
 FloatArray = NDArray[np.float64]
+LinkMatrix: TypeAlias = FloatArray | sp.csr_matrix
+"""A link's stiffness or mass: dense, or CSR above :data:`~pinflex.core.storage.DENSE_MAX`
+DOFs (a finely meshed link)."""
 _T = TypeVar("_T")
 
 
@@ -147,7 +151,8 @@ class Beam:
         local_K: optional (6 m + e, 6 m + e) stiffness of the whole link in the axes
             ``axes`` over [node DOFs..., e internal coordinates]: a super-element read
             from a file, or a Craig-Bampton reduction of a finer mesh. None: assembled
-            from the beam elements between the nodes.
+            from the beam elements between the nodes. Dense, or scipy.sparse CSR for a
+            link of more than :data:`~pinflex.core.storage.DENSE_MAX` DOFs.
         local_M: the matching mass matrix.
         axes: (3, 3) rows = the axes of ``local_K`` in world coordinates (None: the beam's
             local axes).
@@ -170,8 +175,8 @@ class Beam:
     z_ref: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     x_ref: FloatArray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     mass_model: str = "consistent"
-    local_K: FloatArray | None = None
-    local_M: FloatArray | None = None
+    local_K: LinkMatrix | None = None
+    local_M: LinkMatrix | None = None
     axes: FloatArray | None = None
     n_internal: int = 0
     recovery: tuple[FloatArray, FloatArray] | None = None

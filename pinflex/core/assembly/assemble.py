@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import MutableMapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -175,10 +175,12 @@ def assemble(s: Structure, formulation: str = "exact", plan: AssemblyPlan | None
         C = np.vstack([closures, *plan.condensation.rows(s, builder, mats)])
     elim = eliminate(C, builder.z_scale)
     T: FloatArray | sp.csr_matrix
-    if elim.masters.size <= DENSE_MAX:  # K and M are n_q x n_q
+    if elim.masters.size <= DENSE_MAX and all(st is not None for st in stacks):
         # Small models (a robot at one pose): dense T; K = P^T (sum of T_b^T K_b T_b) P.
+        # (A link of more than DENSE_MAX DOFs, kept sparse, is assembled sparse.)
         T = builder.dense_map(elim)  # = elim.apply(builder.dense_tree())
-        K, M = plan.projection.generalised(s, builder, stacks, pose.stiffness, elim)
+        K, M = plan.projection.generalised(s, builder, cast("list[FloatArray]", stacks),
+                                           pose.stiffness, elim)
         K_raw = M_raw = None
     else:
         T = (builder.tree().T @ elim.T).tocsr()

@@ -14,11 +14,13 @@ from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.elements import beam as beam_elements
 from pinflex.core.sections import Material, Section
-from pinflex.core.structure import Beam
+from pinflex.core.storage import DENSE_MAX
+from pinflex.core.structure import Beam, LinkMatrix
 from pinflex.errors import ModelError
 
 FloatArray = NDArray[np.float64]
@@ -29,22 +31,27 @@ class BeamMatrices:
     """World-axes stiffness and mass of one flexible link over its raw coordinates.
 
     Attributes:
-        K: (6 m + e, 6 m + e) stiffness [N/m, N, N m], nodes then internal coordinates.
+        K: (6 m + e, 6 m + e) stiffness [N/m, N, N m], nodes then internal coordinates
+            (scipy.sparse CSR for a link of more than
+            :data:`~pinflex.core.storage.DENSE_MAX` DOFs, as its local matrices).
         M: (6 m + e, 6 m + e) mass.
     """
 
-    K: FloatArray
-    M: FloatArray
+    K: LinkMatrix
+    M: LinkMatrix
 
 
 def straight_link_matrices(
     lengths: tuple[float, ...], section: Section, material: Material, theory: str, lumped: bool,
     sections: tuple[Section, ...] | None = None,
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[LinkMatrix, LinkMatrix]:
     """A straight beam's assembled stiffness and mass in its local axes.
 
     They depend only on the element lengths, the section, the material and the theory,
-    not on the pose: per pose only the rotation is applied.
+    not on the pose: per pose only the rotation is applied. Dense up to
+    :data:`~pinflex.core.storage.DENSE_MAX` DOFs, scipy.sparse CSR above (the core's one
+    threshold): a 1000-element link's two matrices made dense took 0.8 s and 577 MB, and
+    0.7 s more to make them sparse again for its reduction.
     """
     L = np.array(lengths)
     n = L.size
@@ -53,15 +60,18 @@ def straight_link_matrices(
     A, Iy, Iz, J = (np.array([getattr(s, a) for s in secs]) for a in ("A", "Iy", "Iz", "J"))
     E, G, rho = (np.full(n, v) for v in (material.E, material.G, material.rho))
     props = beam_elements.ElementProps(L, A, Iy, Iz, J, E, G, rho, ky, kz)
-    K = beam_elements.assemble_chain(beam_elements.local_stiffness(props, theory))
-    M = beam_elements.assemble_chain(beam_elements.local_mass(props, theory, lumped=lumped))
-    K.flags.writeable = False
-    M.flags.writeable = False
+    sparse = 6 * (n + 1) > DENSE_MAX
+    K = beam_elements.assemble_chain(beam_elements.local_stiffness(props, theory), sparse)
+    M = beam_elements.assemble_chain(beam_elements.local_mass(props, theory, lumped=lumped),
+                                     sparse)
+    for A in (K, M):  # shared by equal links (a Robot's cache): read-only
+        values = cast(FloatArray, A.data) if sp.issparse(A) else cast(FloatArray, A)
+        values.flags.writeable = False
     return K, M
 
 
 def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
-                        ) -> tuple[FloatArray, FloatArray]:
+                        ) -> tuple[LinkMatrix, LinkMatrix]:
     """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs.
 
     Args:
@@ -83,7 +93,7 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
     hit = cache.get(key)
     if hit is None:
         hit = cache[key] = straight_link_matrices(*args)
-    return cast("tuple[FloatArray, FloatArray]", hit)
+    return cast("tuple[LinkMatrix, LinkMatrix]", hit)
 
 
 def beam_axes(b: Beam) -> FloatArray:
@@ -93,16 +103,22 @@ def beam_axes(b: Beam) -> FloatArray:
     return beam_elements.axes_of(b.nodes[0], b.nodes[-1], b.z_ref, b.x_ref)
 
 
-def rotate_block(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
+def rotate_block(A: LinkMatrix, R: FloatArray, n_nodes: int) -> LinkMatrix:
     """``T^T A T`` for ``T`` = blockdiag(R, ..., R (2 per node), I (internal coordinates)).
 
     Args:
-        A: (6 m + e, 6 m + e) matrix in local axes.
+        A: (6 m + e, 6 m + e) matrix in local axes (dense, or scipy.sparse: then the
+            product of sparse matrices, CSR).
         R: (3, 3) rows = local axes in world coordinates.
         n_nodes: m.
     """
     k = 2 * n_nodes
     d = 3 * k
+    if sp.issparse(A):
+        T = sp.kron(sp.identity(k, format="csr"), R, format="csr")
+        if A.shape[0] > d:
+            T = sp.block_diag([T, sp.identity(A.shape[0] - d)], format="csr")
+        return (T.T @ A @ T).tocsr()
     out = np.array(A, dtype=float, copy=True)
     blocks = A[:d, :d].reshape(k, 3, k, 3).transpose(0, 2, 1, 3)  # (k, k, 3, 3)
     out[:d, :d] = (R.T @ blocks @ R).transpose(0, 2, 1, 3).reshape(d, d)
@@ -151,7 +167,7 @@ def rotate_blocks(A: FloatArray, R: FloatArray, n_nodes: int) -> FloatArray:
 
 def grouped_beam_matrices(
     beams: tuple[Beam, ...] | list[Beam], groups: Sequence[tuple[int, ...]]
-) -> tuple[dict[str, BeamMatrices], list[FloatArray]]:
+) -> tuple[dict[str, BeamMatrices], list[FloatArray | None]]:
     """:func:`beam_matrices` of every link, those of a group rotated together.
 
     Args:
@@ -161,21 +177,29 @@ def grouped_beam_matrices(
 
     Returns:
         The matrices of each link (beam order), and per group its (2, B, n, n) stack:
-        stiffnesses, then masses (the dict's arrays are views of these).
+        stiffnesses, then masses (the dict's arrays are views of these); None for a group
+        of sparse links (more than :data:`~pinflex.core.storage.DENSE_MAX` DOFs), each
+        rotated alone.
 
     Raises:
         ModelError: zero-length element.
     """
-    stacks = []
+    stacks: list[FloatArray | None] = []
+    mats: dict[str, BeamMatrices] = {}
     for idx in groups:
         grp = [beams[i] for i in idx]
         local = [local_link_matrices(b) for b in grp]
+        if sp.issparse(local[0][0]):
+            for b, (Kl, Ml) in zip(grp, local, strict=True):
+                R1, m = beam_axes(b), b.nodes.shape[0]
+                mats[b.name] = BeamMatrices(rotate_block(Kl, R1, m), rotate_block(Ml, R1, m))
+            stacks.append(None)
+            continue
         R = np.stack([beam_axes(b) for b in grp])
         A = np.stack([L[0] for L in local] + [L[1] for L in local])
         out = rotate_blocks(A, np.concatenate([R, R]), grp[0].nodes.shape[0])
-        stacks.append(out.reshape(2, len(grp), *out.shape[1:]))
-    mats: dict[str, BeamMatrices] = {}
-    for idx, KM in zip(groups, stacks, strict=True):
+        KM = out.reshape(2, len(grp), *out.shape[1:])
+        stacks.append(KM)
         for n, i in enumerate(idx):
             mats[beams[i].name] = BeamMatrices(KM[0, n], KM[1, n])
     return {b.name: mats[b.name] for b in beams}, stacks

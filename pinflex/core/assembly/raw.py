@@ -286,15 +286,25 @@ def raw_matrices(
     s: Structure, layout: Layout, mats: dict[str, BeamMatrices]
 ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Sparse ``K_raw`` and ``M_raw`` over the raw coordinates (COO assembly)."""
-    rk, ck, vk, vm = [], [], [], []
+    rk: list[IntArray] = []
+    ck: list[IntArray] = []
+    vk: list[FloatArray] = []
+    rm: list[IntArray] = []
+    cm: list[IntArray] = []
+    vmr: list[FloatArray] = []
     for b in s.beams:
         bm = mats[b.name]
         idx = layout.beam_offset[b.name] + np.arange(b.size)
-        rk.append(np.repeat(idx, b.size))
-        ck.append(np.tile(idx, b.size))
-        vk.append(bm.K.ravel())
-        vm.append(bm.M.ravel())
-    rm, cm, vmr = list(rk), list(ck), list(vm)
+        for A, rows, cols, vals in ((bm.K, rk, ck, vk), (bm.M, rm, cm, vmr)):
+            if sp.issparse(A):  # a finely meshed link: its nonzeros only
+                C = sp.coo_matrix(A)
+                rows.append(idx[C.row])
+                cols.append(idx[C.col])
+                vals.append(C.data)
+            else:
+                rows.append(np.repeat(idx, b.size))
+                cols.append(np.tile(idx, b.size))
+                vals.append(np.asarray(A).ravel())
     for r in s.rigid:
         if not r.parts:
             continue
@@ -311,7 +321,7 @@ def raw_matrices(
             vk.append(j.stiffness.astype(float))
     n = layout.n_raw
 
-    def coo(r: list, c: list, v: list) -> sp.csr_matrix:
+    def coo(r: list[IntArray], c: list[IntArray], v: list[FloatArray]) -> sp.csr_matrix:
         if not r:
             return sp.csr_matrix((n, n))
         return sp.csr_matrix(

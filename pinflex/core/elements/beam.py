@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.errors import ModelError
@@ -280,14 +281,25 @@ def axes_of(x1: FloatArray, x2: FloatArray, z_ref: FloatArray, x_ref: FloatArray
     return np.array([ex, y, z])
 
 
-def assemble_chain(elements: FloatArray) -> FloatArray:
+def assemble_chain(elements: FloatArray, sparse: bool = False) -> FloatArray | sp.csr_matrix:
     """Assemble (n, 12, 12) matrices of elements in a chain (element e joins nodes e, e+1).
+
+    Args:
+        elements: (n, 12, 12) element matrices over their two nodes' DOFs.
+        sparse: a CSR matrix from the elements' COO triplets (for a finely meshed link:
+            a dense 6006-row matrix, 1000 elements, is 288 MB, its band 0.6 MB).
 
     Returns:
         (6 (n + 1), 6 (n + 1)) matrix over the nodes' DOFs in node order.
     """
     n = elements.shape[0]
-    out = np.zeros((6 * (n + 1), 6 * (n + 1)))
+    N = 6 * (n + 1)
+    if sparse:
+        idx = 6 * np.arange(n)[:, None] + np.arange(12)[None, :]  # (n, 12) each element's DOFs
+        rows = np.repeat(idx, 12, axis=1).ravel()  # entry (i, j) of element e: idx[e, i]
+        cols = np.tile(idx, (1, 12)).ravel()  # and idx[e, j]
+        return sp.csr_matrix((elements.ravel(), (rows, cols)), shape=(N, N))  # summed
+    out = np.zeros((N, N))
     for e in range(n):
         out[6 * e : 6 * e + 12, 6 * e : 6 * e + 12] += elements[e]
     return out
