@@ -2,10 +2,11 @@
 
 * :data:`MAX_LINKS` URDF links: a 500-link chain took 70 s and 8 GB here (2 cores), a
   2000-link one ended in MemoryError inside Pinocchio; 256 links took 3 s and 1.2 GB.
-* The memory of an analysis grows as the square of its DOFs (dense matrices): measured
-  2.2 GB peak for 9.6k DOFs (the 2-PRRR with 400 elements per link), about
-  :data:`BYTES_PER_DOF2` bytes per DOF squared. A model whose estimate exceeds the memory
-  available is refused before assembly, with its DOF count and the estimate.
+* The memory of an analysis: up to :data:`~pinflex.core.storage.DENSE_MAX` DOFs its
+  matrices are dense, about :data:`BYTES_PER_DOF2` bytes per DOF squared (a few MB at
+  most); above, they are sparse (a link's too), about :data:`BYTES_PER_DOF` bytes per DOF.
+  A model or a link whose estimate exceeds the memory available is refused before it is
+  built, with its DOF count and the estimate.
 """
 
 from __future__ import annotations
@@ -16,13 +17,27 @@ from typing import Any
 import numpy as np
 import scipy.sparse
 
+from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Structure
 from pinflex.errors import AnalysisError, ModelError
 
 #: Largest number of links of a URDF.
 MAX_LINKS = 300
-#: Estimated peak memory of an analysis per DOF squared [bytes] (measured ~24, margin).
+#: Estimated peak memory of a dense analysis per DOF squared [bytes] (measured ~24, margin).
 BYTES_PER_DOF2 = 32
+#: Estimated peak memory of a sparse analysis per DOF [bytes]: measured (2026-12-24, the
+#: 2-PRRR, peak RSS above the loaded robot's) 2.4 and 2.1 kB on its full mesh with 1000 and
+#: 5000 elements per link (24 and 120 k DOFs), 0.6 kB a mesh DOF with automatic reduction
+#: (5000 and 20000 elements per link); margin. With dense link matrices the 1000-element
+#: full mesh had peaked at 12.8 GB.
+BYTES_PER_DOF = 8192
+
+
+def analysis_bytes(n_dofs: int) -> int:
+    """Estimated peak memory [bytes] of an analysis (or a link) of ``n_dofs`` DOFs."""
+    if n_dofs <= DENSE_MAX:
+        return BYTES_PER_DOF2 * n_dofs * n_dofs
+    return BYTES_PER_DOF * n_dofs
 
 
 def check_links(n_links: int, source: str) -> None:
@@ -124,7 +139,7 @@ def check_assembled(K: Any, M: Any, where: str) -> None:
 
 
 def check_link_memory(n_dofs: int, where: str) -> None:
-    """Refuse one link whose mesh (dense local matrices, reduced afterwards) would not fit.
+    """Refuse one link whose mesh (its matrices, reduced afterwards) would not fit.
 
     Raises:
         ModelError: naming the link, its DOFs, the estimate and what is available.
@@ -142,8 +157,8 @@ def check_memory(s: Structure, where: str) -> None:
 
 
 def _refuse_above_memory(n_dofs: int, what: str) -> None:
-    """ModelError when ``n_dofs`` dense DOFs would need more memory than is available."""
-    need = BYTES_PER_DOF2 * n_dofs * n_dofs
+    """ModelError when ``n_dofs`` DOFs would need more memory than is available."""
+    need = analysis_bytes(n_dofs)
     free = free_memory()
     if free is not None and 2 * need <= free:
         return
