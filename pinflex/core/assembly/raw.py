@@ -286,16 +286,14 @@ def raw_matrices(
     s: Structure, layout: Layout, mats: dict[str, BeamMatrices]
 ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Sparse ``K_raw`` and ``M_raw`` over the raw coordinates (COO assembly)."""
-    rk: list[IntArray] = []
-    ck: list[IntArray] = []
-    vk: list[FloatArray] = []
-    rm: list[IntArray] = []
-    cm: list[IntArray] = []
-    vmr: list[FloatArray] = []
+    Triplets = tuple[list[IntArray], list[IntArray], list[FloatArray]]  # rows, cols, values
+    kt: Triplets = ([], [], [])
+    mt: Triplets = ([], [], [])
+    (rk, ck, vk), (rm, cm, vmr) = kt, mt
     for b in s.beams:
         bm = mats[b.name]
         idx = layout.beam_offset[b.name] + np.arange(b.size)
-        for A, rows, cols, vals in ((bm.K, rk, ck, vk), (bm.M, rm, cm, vmr)):
+        for A, (rows, cols, vals) in ((bm.K, kt), (bm.M, mt)):
             if sp.issparse(A):  # a finely meshed link: its nonzeros only
                 C = sp.coo_matrix(A)
                 rows.append(idx[C.row])

@@ -436,7 +436,8 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
 
     ``singular``: the stiffness has zero-stiffness motions (mechanisms), so the pencil is
     shifted by :func:`_shift`; otherwise ``K`` itself is factored (no shift), and shifted
-    only if that factorisation finds it singular in rounding (logged). The shift, a
+    only if that factorisation finds it singular in rounding (logged), as the dense path
+    factors ``K`` and shifts only where that fails (:func:`_dense`). The shift, a
     millionth of the stiffest diagonal entry over the heaviest, lies far above the lowest
     eigenvalues of a finely meshed link (5e9 against 8e4 rad^2/s^2, the five-bar with 1000
     elements per link): unshifted, that full mesh took 152 against 1443 ms, within 1.4e-5
