@@ -2,9 +2,9 @@
 
 Matrices of up to :data:`DENSE_MAX` rows are handled dense (LAPACK, block products);
 larger ones sparse (COO assembly, sparse LU, ``eigsh`` in shift-invert mode). The same
-number decides the assembly's storage, the modal solver's method and how a link's
-fixed-interface modes are computed; it was chosen by measurement (see
-``benchmarks/bench_threshold.py``).
+number decides the assembly's storage, a meshed link's matrices (CSR above it), the modal
+solver's method and how a link's fixed-interface modes are computed; it was chosen by
+measurement (see ``benchmarks/bench_threshold.py``).
 """
 
 from __future__ import annotations
