@@ -1,6 +1,6 @@
 """Finely meshed links keep sparse matrices: the same numbers as dense ones.
 
-A link of more than ``DENSE_MAX`` DOFs (67 elements and more) is assembled from its
+A link of more than ``DENSE_MAX`` DOFs (66 elements and more) is assembled from its
 elements' COO triplets into CSR matrices, rotated by sparse products and assembled by its
 nonzeros; below, dense as before. Reference: the same matrices made dense, through the
 dense code (assemble_chain, rotate_block, the raw assembly of dense link matrices), which

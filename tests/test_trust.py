@@ -149,10 +149,11 @@ def test_nan_pose_dict() -> None:
 def test_model_too_large_for_memory() -> None:
     """Before: a 671 GiB allocation (elements = 100000 on the command line). Links are
     sparse since, linear in memory (100000 elements: 2.4 M DOFs, about 20 GB estimated):
-    a million elements per link (6 M DOFs a link) is refused before anything is built."""
+    10^8 elements per link (6e8 DOFs a link, 4.5 TiB estimated, whatever the machine) are
+    refused before the link's nodes are made."""
     for reduce in (None, False):  # automatic reduction (per link) or the full mesh
         with pytest.raises(ModelError, match=r"has \d+ DOFs and would need about .* GiB"):
-            pinflex.modes(pinflex.load(ROBOTS / "2prrr"), elements=10**6, reduce=reduce)
+            pinflex.modes(pinflex.load(ROBOTS / "2prrr"), elements=10**8, reduce=reduce)
 
 
 def test_long_chain_refused_fast(tmp_path: Path) -> None:

@@ -173,12 +173,13 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
     theory = opts.beam or spec.beam or fx.beam
     # A continuous link is exact with one member per segment between attachments.
     n_el = 1 if theory == "continuous" else (opts.elements or spec.elements or fx.elements)
-    stations = [0.0]
-    for a, b in zip(brk[:-1], brk[1:], strict=True):
-        k = max(1, int(round(n_el * (b - a) / L)))
-        stations += list(np.linspace(a, b, k + 1)[1:])
-    nodes = ends[0][None, :] + np.array(stations)[:, None] * axis[None, :]
-    check_link_memory(6 * len(stations), where)  # before the link's matrices are built
+    counts = [max(1, int(round(n_el * (b - a) / L))) for a, b in zip(brk[:-1], brk[1:],
+                                                                       strict=True)]
+    check_link_memory(6 * (1 + sum(counts)), where)  # before the link's nodes are made
+    stations = np.concatenate([[0.0], *(np.linspace(a, b, k + 1)[1:]
+                                        for a, b, k in zip(brk[:-1], brk[1:], counts,
+                                                           strict=True))])
+    nodes = ends[0][None, :] + stations[:, None] * axis[None, :]
     z_ref, x_ref = M.rotation[:, 2].copy(), M.rotation[:, 0].copy()
     if theory == "superelement":
         return _superelement(robot, ln, M, ends, brk, where)
