@@ -221,7 +221,7 @@ def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
                 "lumped" if opts.lumped else "consistent", kind=kind, sections=sections)
     reduction = opts.reduction
     if reduction is not False and kind == "elements":
-        bn = [int(np.argmin(np.abs(np.array(stations) - b))) for b in brk]
+        bn = [int(np.argmin(np.abs(stations - b))) for b in brk]
         if reduction == AUTO:
             beam = reduce_beam_auto(beam, bn, robot.cache)
         else:
