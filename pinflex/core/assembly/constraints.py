@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.links import BeamMatrices
@@ -132,11 +133,12 @@ class CondensationProgram:
     Attributes:
         targets: (joint index, beam name, node of the beam at the joint) per block.
         link: beam -> (raw rows, z columns) of the ones of its rows of the tree map, and
-            (raw rows (6, k), z columns (6, k), columns of ``V`` (k,)) of its entry block.
+            (the first raw row of its entry node, z columns (k,), columns of ``V`` (k,))
+            of its entry block.
     """
 
     targets: tuple[tuple[int, str, int], ...]
-    link: Mapping[str, tuple[IntArray, IntArray, IntArray, IntArray, IntArray]]
+    link: Mapping[str, tuple[IntArray, IntArray, int, IntArray, IntArray]]
 
     @staticmethod
     def of(s: Structure, prog: TreeProgram, targets: list[tuple[int, str, int]]
@@ -155,26 +157,38 @@ class CondensationProgram:
                 one_r += range(m6, m6 + b.n_internal)
                 one_z += range(prog.internal_z[name], prog.internal_z[name] + b.n_internal)
             cols = prog.block_cols(name)
-            blk_r = np.repeat(6 * e + np.arange(6), cols.size).reshape(6, -1)
-            blk_z = np.broadcast_to(prog.v_z[cols], blk_r.shape).copy()
-            link[name] = (frozen(one_r), frozen(one_z), blk_r, blk_z, cols)
+            link[name] = (frozen(one_r), frozen(one_z), 6 * e, frozen(prog.v_z[cols]), cols)
         return CondensationProgram(tuple(targets), link)
 
     def rows(self, s: Structure, tree: TreeBuilder, mats: dict[str, BeamMatrices]
              ) -> list[FloatArray]:
-        """One (dof_j, n_z) block per condensed joint (see :mod:`pinflex.core.condensation`)."""
+        """One (dof_j, n_z) block per condensed joint (see :mod:`pinflex.core.condensation`).
+
+        The link's rows ``K_i[6i : 6i + 6] x_link`` are mapped to the tree coordinates
+        column by column (the link's own node coordinates are ones of the tree map, its
+        entry node is ``V`` times its parent's), never through a (link DOFs, n_z) map:
+        with a finely meshed link that map alone was 1.1 GB (the five-bar with 1000
+        elements per link).
+
+        Each block is divided by the size of ``H_i^T K_i[6i : 6i + 6]`` (the joint's
+        stiffness rows before the map): the same equations, in the units of the closure
+        rows. They are eliminated together, whose rank test and round-off clearing compare
+        every row with the largest (:func:`pinflex.core.rank.scaled_rows`); unscaled, a
+        fine mesh's stiffness (2.5e15 at 1000 elements per link) made the closure rows
+        look empty, and they were dropped.
+        """
         out = []
         beams = tree.beams
-        L: dict[str, FloatArray] = {}
         for ji, name, i in self.targets:
-            if name not in L:
-                one_r, one_z, blk_r, blk_z, cols = self.link[name]
-                rows = np.zeros((beams[name].size, tree.n_z))
-                rows[one_r, one_z] = 1.0
-                rows[blk_r, blk_z] = tree.V[:, cols]
-                L[name] = rows
+            one_r, one_z, e, blk_z, cols = self.link[name]
+            Ki = mats[name].K[6 * i : 6 * i + 6]
+            Kr = np.asarray(Ki.toarray() if sp.issparse(Ki) else Ki)  # (6, link DOFs)
             j = s.joints[ji]
-            f = mats[name].K[6 * i : 6 * i + 6] @ L[name]
             Hi = rigid_offset(beams[name].nodes[i] - j.child.point) @ j.axes
-            out.append(Hi.T @ f)
+            HK = Hi.T @ Kr
+            f = np.zeros((HK.shape[0], tree.n_z))
+            f[:, one_z] = HK[:, one_r]
+            f[:, blk_z] += HK[:, e : e + 6] @ tree.V[:, cols]
+            size = float(np.abs(HK).max(initial=0.0))
+            out.append(f / size if size > 0.0 else f)
         return out
