@@ -19,7 +19,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from pinflex.core.assembly.links import BeamMatrices
@@ -27,6 +26,7 @@ from pinflex.core.assembly.points import PointTable, PoseArrays
 from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.assembly.tree import TreeBuilder
 from pinflex.core.joints import offset_columns, offsets, rigid_offset
+from pinflex.core.storage import dense
 from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
@@ -181,8 +181,7 @@ class CondensationProgram:
         beams = tree.beams
         for ji, name, i in self.targets:
             one_r, one_z, e, blk_z, cols = self.link[name]
-            Ki = mats[name].K[6 * i : 6 * i + 6]
-            Kr = np.asarray(Ki.toarray() if sp.issparse(Ki) else Ki)  # (6, link DOFs)
+            Kr = dense(mats[name].K[6 * i : 6 * i + 6])  # (6, link DOFs)
             j = s.joints[ji]
             Hi = rigid_offset(beams[name].nodes[i] - j.child.point) @ j.axes
             HK = Hi.T @ Kr
