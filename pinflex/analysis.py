@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from pinflex._blas import one_blas_thread
 from pinflex.core.assembly import Assembly, assemble, dense
 from pinflex.core.autoreduce import error_estimates, link_sizing, solve_auto
-from pinflex.core.solvers.modal import Eigen, solve
+from pinflex.core.solvers.modal import Eigen, roundoff_estimates, solve
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
 from pinflex.core.structure import Attachment, Structure
@@ -122,7 +122,32 @@ def solve_structure(s: Structure, n: int, opts: Options,
     a = asm(s)
     eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms,
                                                           check_symmetric=False)
+    if sp.issparse(a.K) and not any(b.reduction is not None for b in s.beams):
+        _warn_roundoff(a, eig, opts.tolerance, plan_cache)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
+
+
+def _warn_roundoff(a: Assembly, eig: Eigen, tolerance: float,
+                   cache: MutableMapping[Any, Any] | None) -> None:
+    """Say so when a large full mesh's round-off may exceed the reductions' tolerance.
+
+    A finely meshed link's stiffness entries grow as the cube of its element count; a low
+    mode's frequency then carries their rounding (the 3T1R with 400 Euler elements per
+    link: 2.7e-3 off its converged frequency, the default reduction 7.6e-10). Once per
+    model size in ``cache`` (a Robot's: a map says it once, not at every pose).
+    """
+    key = ("round-off warned", a.n)
+    if cache is not None and key in cache:
+        return
+    est = roundoff_estimates(a.K, a.M, eig.omega2, eig.shapes)
+    if est.size and float(est.max()) > tolerance:
+        k = int(np.argmax(est))
+        log.warning("robot %r: the full mesh (%d DOFs) may carry round-off of up to %.1e in "
+                    "its frequencies (mode %d, a first-order estimate); the default "
+                    "reduction (reduce=\"auto\") keeps the links' digits",
+                    a.structure.name, a.n, float(est[k]), k + 1)
+        if cache is not None:
+            cache[key] = True
 
 
 def modes(

@@ -25,6 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from pinflex.core.chains import chain_condensation, chain_nodes
 from pinflex.core.reduction import symmetric_part
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, SpectrumTail, evolve
@@ -42,6 +43,7 @@ Smaller links get every fixed-interface mode (dense)."""
 def craig_bampton_family(
     K: Any, M: Any, boundary: list[int],
     cache: MutableMapping[Any, Any] | None = None,
+    stations: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
 
@@ -56,6 +58,11 @@ def craig_bampton_family(
         cache: the caller's cache (a Robot's): equal links (same ``K``, ``M`` and
             boundary, compared by a digest of their bytes) share one reduction, whose
             arrays are then read-only.
+        stations: (m,) for a straight chain of two-node elements along its local x axis,
+            its node positions [m], the boundary being whole nodes: the boundary block of
+            ``Kr`` is then condensed by flexibilities
+            (:func:`pinflex.core.chains.chain_condensation`), which does not lose digits
+            as the mesh is refined; None: ``Psi^T K Psi``.
 
     Returns:
         ``(Kr, Mr, T, reduction)``: (nb + ni, nb + ni) reduced matrices, the (n, nb + ni)
@@ -83,11 +90,13 @@ def craig_bampton_family(
         h = hashlib.sha256()
         for x in parts:
             h.update(np.ascontiguousarray(x).data)
+        # (not the stations: equal matrices are equal elements, whose stations, measured
+        # on each link's placed nodes, differ in the last digits; one family for both)
         key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
-               h.digest())
+               stations is not None, h.digest())
         hit = cache.get(key)
         if hit is None:
-            hit = craig_bampton_family(Kc, Mc, boundary)
+            hit = craig_bampton_family(Kc, Mc, boundary, stations=stations)
             red = hit[3]
             tail = () if red.tail is None else (red.tail.H1, red.tail.H2, red.tail.P1,
                                                 red.tail.P2, red.tail.P3)
@@ -99,8 +108,9 @@ def craig_bampton_family(
     n = K.shape[0]
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)
+    guyan = None if stations is None else chain_condensation(K, stations, chain_nodes(b))
     if i.size > DENSE_MAX:
-        return _family_sparse(K, M, b, i)
+        return _family_sparse(K, M, b, i, guyan)
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
     Mii, Mib = M[np.ix_(i, i)], M[np.ix_(i, b)]
     try:
@@ -111,10 +121,12 @@ def craig_bampton_family(
     psi = -sla.cho_solve(fac, Kib)
     w2, phi = sla.eigh(Kii, Mii)
     B = Mii @ psi + Mib
-    return _reduced(K, M, b, i, psi, phi, B, sla.cho_solve(fac, B), w2, float("inf"))
+    return _reduced(K, M, b, i, psi, phi, B, sla.cho_solve(fac, B), w2, float("inf"),
+                    guyan=guyan)
 
 
-def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
+def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
+                   guyan: FloatArray | None = None
                    ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """:func:`craig_bampton_family` of a large link: sparse LU, the first modes by eigsh.
 
@@ -139,7 +151,7 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
                         P1=MPhi.T @ KiiB, P2=symmetric_part(phi.T @ MPhi), P3=MPhi.T @ S2)
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
-    return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static)
+    return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static, guyan)
 
 
 def _sparse_interior(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
@@ -179,7 +191,8 @@ def _lowest(Kii: Any, Mii: Any, lu: Any, k: int) -> tuple[FloatArray, FloatArray
 
 def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: FloatArray,
              phi: FloatArray, B: FloatArray, KiiB: FloatArray, w2: FloatArray, cut: float,
-             tail: SpectrumTail | None = None, static: FloatArray | None = None
+             tail: SpectrumTail | None = None, static: FloatArray | None = None,
+             guyan: FloatArray | None = None
              ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """The family's matrices from its static modes ``psi`` and fixed-interface modes ``phi``.
 
@@ -188,7 +201,9 @@ def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: Fl
     with only its first modes). The
     boundary-modal coupling of ``Kr`` and the off-diagonal of its modal block vanish in
     theory: their rounding is removed, so that the solver sees a modal block that is
-    exactly diagonal (:func:`pinflex.core.solvers.modal._dense` uses it).
+    exactly diagonal (:func:`pinflex.core.solvers.modal._dense` uses it). ``guyan``: the
+    boundary block computed otherwise (:func:`pinflex.core.chains.chain_condensation`),
+    which replaces that of the product.
     """
     n, nb, k = K.shape[0], b.size, phi.shape[1]
     T = np.zeros((n, nb + k))
@@ -202,6 +217,8 @@ def _reduced(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64], psi: Fl
     Kr[:nb, nb:] = 0.0
     Kr[nb:, :nb] = 0.0
     Kr[nb:, nb:] = np.diag(np.diag(Kr[nb:, nb:]))
+    if guyan is not None:
+        Kr[:nb, :nb] = guyan
     G = B.T @ KiiB
     red = LinkReduction(omega2=w2, cut=cut, G=symmetric_part(G), C=phi.T @ B, tail=tail,
                         static=static)

@@ -26,6 +26,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from pinflex.core.chains import chain_condensation, chain_nodes
 from pinflex.core.elements import beam
 from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError, ModelError
@@ -154,7 +155,8 @@ def _fixed_interface_modes(kii: Any, mii: Any, n_modes: int) -> tuple[FloatArray
 
 
 def craig_bampton(
-    K: MatrixLike, M: MatrixLike, boundary: Sequence[int] | ArrayLike, n_modes: int
+    K: MatrixLike, M: MatrixLike, boundary: Sequence[int] | ArrayLike, n_modes: int,
+    stations: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Reduce by Craig-Bampton: boundary DOFs plus fixed-interface modal coordinates.
 
@@ -168,6 +170,11 @@ def craig_bampton(
         M: (n, n) symmetric mass.
         boundary: (nb,) indices of the boundary DOFs.
         n_modes: Number of fixed-interface modes kept, ``0 <= n_modes < n - nb``.
+        stations: (m,) for a straight chain of two-node elements along its local x axis,
+            its node positions [m] (the boundary whole nodes, in order): the boundary block
+            of ``Kr`` is condensed by flexibilities
+            (:func:`pinflex.core.chains.chain_condensation`), which keeps its digits on a
+            fine mesh; None: ``T^T K T``.
 
     Returns:
         ``(Kr, Mr, T)``: (nb+n_modes, nb+n_modes) reduced matrices, DOFs ordered boundary then
@@ -196,6 +203,8 @@ def craig_bampton(
     # The boundary-modal coupling of K vanishes exactly in theory; remove the rounding.
     kr[: b.size, b.size :] = 0.0
     kr[b.size :, : b.size] = 0.0
+    if stations is not None:
+        kr[: b.size, : b.size] = chain_condensation(k, stations, chain_nodes(b))
     return kr, _project(m, t), t
 
 
