@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 from conftest import REPO, THIRD_PARTY
 
+import pinflex
+
 CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 if not THIRD_PARTY.is_dir():
     if CI:
@@ -68,3 +70,22 @@ def test_examples_point_at_files_as_they_are():
     """The example flex.toml files are the only files added: nothing is copied."""
     for ex in ("gepetto_5bar", "gepetto_delta"):
         assert sorted(p.name for p in (Path(REPO) / "examples" / ex).iterdir()) == ["flex.toml"]
+
+
+def test_cuts_of_one_shape_are_solved_once(monkeypatch):
+    """With 20 elements per link the Delta's bars are cut at 80 stations: cuts of the same
+    shape, each crossing other triangles of the STL (and off the beam axis), are one
+    sectionproperties solve. Reference: the same model solved cut by cut (84816b6, every
+    cut whose vertices differed solved again: 11.9 s here, now 1.5 s), whose frequencies
+    these match within 1e-10 (measured; the 5-bar's within 7.5e-7)."""
+    from pinflex.io import mesh_sections as ms
+
+    solves = []
+    solve = ms._solve
+    monkeypatch.setattr(ms, "_solve", lambda *a: solves.append(1) or solve(*a))
+    robot = pinflex.load(THIRD_PARTY / "robot_delta", flex=REPO / "examples" / "gepetto_delta"
+                         / "flex.toml")
+    f = pinflex.modes(robot, n=6, elements=20).frequencies_hz[:4]
+    assert len(solves) == 2  # rod2's cut differs from the other three bars'
+    np.testing.assert_allclose(f, [1154.442389, 1303.0250663, 2045.2153006, 2525.8302423],
+                               rtol=1e-8)

@@ -30,9 +30,13 @@ from pinflex.errors import ModelError
 FloatArray = NDArray[np.float64]
 
 
+_SIX = np.arange(6)
+
+
 def _offsets(d: FloatArray) -> FloatArray:
     """(k, 6, 6) rigid offset maps ``[[I, -[d]x], [0, I]]`` along the x axis by ``d`` (k,)."""
-    G = np.broadcast_to(np.eye(6), (d.size, 6, 6)).copy()
+    G = np.zeros((d.size, 6, 6))
+    G[:, _SIX, _SIX] = 1.0
     G[:, 1, 5] = d  # -[d e_x]x: u_y += d r_z, u_z -= d r_y
     G[:, 2, 4] = -d
     return G
@@ -44,7 +48,7 @@ def _scaled_solve(A: FloatArray, B: FloatArray) -> FloatArray:
     A short element's stiffness mixes entries of ``EI/h^3`` and ``EI/h``: scaled, it is
     as well conditioned as the element's shape functions.
     """
-    s = 1.0 / np.sqrt(np.einsum("kii->ki", A))
+    s = 1.0 / np.sqrt(A[:, _SIX, _SIX])
     As = A * s[:, :, None] * s[:, None, :]
     return s[:, :, None] * np.linalg.solve(As, s[:, :, None] * B)
 
@@ -80,9 +84,8 @@ def chain_condensation(K: Any, stations: FloatArray, nodes: list[int]) -> FloatA
     x = np.asarray(stations, dtype=float)
     m = x.size
     j = np.arange(1, m)
-    rows = np.broadcast_to((6 * j)[:, None, None] + np.arange(6)[None, :, None], (m - 1, 6, 6))
-    cols = np.broadcast_to((6 * j - 6)[:, None, None] + np.arange(6)[None, None, :],
-                           (m - 1, 6, 6))
+    rows = np.broadcast_to((6 * j)[:, None, None] + _SIX[None, :, None], (m - 1, 6, 6))
+    cols = np.broadcast_to((6 * j - 6)[:, None, None] + _SIX[None, None, :], (m - 1, 6, 6))
     K21 = np.asarray(K[rows.ravel(), cols.ravel()], dtype=float).reshape(m - 1, 6, 6)
     k = -K21 @ _offsets(-np.diff(x))  # each element's stiffness with its first node fixed
     k = 0.5 * (k + np.transpose(k, (0, 2, 1)))
@@ -91,7 +94,7 @@ def chain_condensation(K: Any, stations: FloatArray, nodes: list[int]) -> FloatA
     for p in range(nb - 1):
         a, b = nodes[p], nodes[p + 1]
         Gbj = _offsets(x[b] - x[a + 1 : b + 1])  # (elements a+1..b) -> node b
-        F = np.einsum("kij,kjl->il", Gbj, _scaled_solve(k[a:b], np.transpose(Gbj, (0, 2, 1))))
+        F = (Gbj @ _scaled_solve(k[a:b], np.transpose(Gbj, (0, 2, 1)))).sum(axis=0)
         F = 0.5 * (F + F.T)
         P = np.hstack([-_offsets(np.array([x[b] - x[a]]))[0], np.eye(6)])
         Ks = P.T @ _scaled_solve(F[None], P[None])[0]

@@ -23,7 +23,7 @@ import logging
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +39,7 @@ log = logging.getLogger(__name__)
 MARGIN = 0.15  # stations stay this fraction of the span away from each end
 UNIFORM = 0.005  # cuts within this relative spread of A, Iy, Iz, J: one (prismatic) section
 MESH_DIVISIONS = 400  # finite elements per cut: element area = A / MESH_DIVISIONS
+SAME_SHAPE = 1e-6  # cuts scaled to unit area whose exact moments agree so: one solve
 INSTALL = 'pip install "pinflex[mesh]"'
 
 
@@ -109,11 +110,33 @@ def cut_polygons(mesh: Any, origin: FloatArray, axes: FloatArray, where: str,
     return polys
 
 
+def _solve(scaled: list[Any], nu: float) -> dict[str, float]:
+    """A cut scaled to unit area, solved by sectionproperties: its properties, scaled."""
+    SpSection, Geometry, SpMaterial = _sectionproperties()
+    mat = SpMaterial("m", elastic_modulus=1.0, poissons_ratio=nu, yield_strength=1.0,
+                     density=1.0, color="w")
+    geom = Geometry(scaled[0], material=mat)  # cut_polygons gives at least one
+    for p in scaled[1:]:
+        geom = geom + Geometry(p, material=mat)
+    geom = geom.create_mesh(mesh_sizes=1.0 / MESH_DIVISIONS)
+    sec = SpSection(geom)
+    sec.calculate_geometric_properties()
+    sec.calculate_warping_properties()
+    a = float(sec.get_ea())
+    ixx, iyy, ixy = (float(v) for v in sec.get_eic())
+    asy, asz = (float(v) for v in sec.get_eas())
+    cy, cz = (float(v) for v in sec.get_c())
+    return {"A": a, "Iy": ixx, "Iz": iyy, "Iyz": ixy, "J": float(sec.get_ej()),
+            "ky": asy / a, "kz": asz / a, "cy": cy, "cz": cz}
+
+
 def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dict[str, float]:
-    """A, Iy, Iz, Iyz, J, ky, kz and the centroid (cy, cz) of a cut [SI]."""
+    """A, Iy, Iz, Iyz, J, ky, kz and the centroid (cy, cz) of a cut [SI].
+
+    Solved once per shape (:func:`_shape`): cuts of one shape share the section.
+    """
     import shapely
 
-    SpSection, Geometry, SpMaterial = _sectionproperties()
     area = float(sum(p.area for p in polys))
     c = math.sqrt(area)  # work in units of sqrt(A): well-scaled numbers for the solver
     # collinear points (where the plane crosses a face's triangles) removed: identical cuts
@@ -126,25 +149,43 @@ def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dic
     if isinstance(hit, dict):
         out = dict(hit)
     else:
-        mat = SpMaterial("m", elastic_modulus=1.0, poissons_ratio=nu, yield_strength=1.0,
-                         density=1.0, color="w")
-        geom = Geometry(scaled[0], material=mat)  # cut_polygons gives at least one
-        for p in scaled[1:]:
-            geom = geom + Geometry(p, material=mat)
-        geom = geom.create_mesh(mesh_sizes=1.0 / MESH_DIVISIONS)
-        sec = SpSection(geom)
-        sec.calculate_geometric_properties()
-        sec.calculate_warping_properties()
-        a = float(sec.get_ea())
-        ixx, iyy, ixy = (float(v) for v in sec.get_eic())
-        asy, asz = (float(v) for v in sec.get_eas())
-        cy, cz = (float(v) for v in sec.get_c())
-        out = {"A": a, "Iy": ixx, "Iz": iyy, "Iyz": ixy, "J": float(sec.get_ej()),
-               "ky": asy / a, "kz": asz / a, "cy": cy, "cz": cz}
+        shape, (cy, cz) = _shape(scaled)
+        similar = cast("list[tuple[FloatArray, dict[str, float]]]",
+                       cache.setdefault(("cut shapes", round(nu, 6)), []))
+        same = next((found for other, found in similar
+                     if np.all(np.abs(other - shape) <= SAME_SHAPE)), None)
+        if same is None:
+            out = _solve(scaled, nu)
+            similar.append((shape, {k: v for k, v in out.items() if k not in ("cy", "cz")}))
+        else:  # another cut's shape, at this cut's place
+            out = {**same, "cy": cy, "cz": cz}
         cache[key] = dict(out)
     for k, p in (("A", 2), ("Iy", 4), ("Iz", 4), ("Iyz", 4), ("J", 4), ("cy", 1), ("cz", 1)):
         out[k] *= c**p
     return out
+
+
+def _shape(scaled: list[Any]) -> tuple[FloatArray, tuple[float, float]]:
+    """What two cuts (scaled to unit area) must share to be one section, and the centroid.
+
+    The polygons' count and holes, their area, second moments about their centroid
+    (trimesh's exact polygon formulas) and perimeter: a section's stiffness does not
+    depend on where the cut lies in the plane. Cuts of a prismatic mesh at other stations
+    cross other triangles, and a link's axis need not be the mesh's: the same shape,
+    shifted, up to rounding of its vertices, which the exact key of :func:`_properties`
+    tells apart. Without this, the Gepetto 5-bar with 20 elements per link took 33
+    sectionproperties solves (38 s).
+    """
+    from trimesh.path.polygons import second_moments
+
+    area = sum(p.area for p in scaled)
+    cy = sum(p.area * p.centroid.x for p in scaled) / area
+    cz = sum(p.area * p.centroid.y for p in scaled) / area
+    iyy, izz, iyz = np.sum([second_moments(p) for p in scaled], axis=0)  # about the origin
+    shape = np.array([len(scaled), sum(len(p.interiors) for p in scaled), area,
+                      iyy - area * cz * cz, izz - area * cy * cy, iyz - area * cy * cz,
+                      sum(p.length for p in scaled)])
+    return shape, (float(cy), float(cz))
 
 
 def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
