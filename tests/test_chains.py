@@ -40,7 +40,7 @@ def test_uniform_chain_condenses_to_its_one_element(theory: str, n: int) -> None
     one = dense(straight_link_matrices((L,), BAR, MAT, theory, False)[0])
     K = straight_link_matrices((L / n,) * n, BAR, MAT, theory, False)[0]
     assert sp.issparse(K) == (n >= 66)
-    got = chain_condensation(K, np.linspace(0.0, L, n + 1), [0, n])
+    got = chain_condensation(K, np.full(n, L / n), [0, n])
     d = np.sqrt(np.diag(one))
     # measured 1.5e-13 at 1000 elements; the Galerkin product Psi^T K Psi 1e-6 there
     assert np.abs(got - one).max() <= 1e-12 * d.max() ** 2
@@ -51,16 +51,15 @@ def test_uniform_chain_condenses_to_its_one_element(theory: str, n: int) -> None
 def test_middle_nodes_and_overhangs_are_the_schur_complement(nodes: list[int]) -> None:
     lengths = (0.05, 0.1, 0.07, 0.18)  # unequal: each element differs
     K = dense(straight_link_matrices(lengths, BAR, MAT, "timoshenko", False)[0])
-    x = np.concatenate([[0.0], np.cumsum(lengths)])
     ref = _schur(K, nodes)
-    got = chain_condensation(K, x, nodes)
+    got = chain_condensation(K, np.array(lengths), nodes)
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()  # measured 2e-16
 
 
 def test_rigid_motions_are_its_null_space() -> None:
     n, L = 300, 0.4
     K = straight_link_matrices((L / n,) * n, BAR, MAT, "euler", False)[0]
-    got = chain_condensation(K, np.linspace(0.0, L, n + 1), [0, 150, n])
+    got = chain_condensation(K, np.full(n, L / n), [0, 150, n])
     R = np.vstack([rigid_offset(np.array([x, 0.0, 0.0])) for x in (0.0, 0.2, L)])
     assert np.abs(got @ R).max() <= 1e-12 * np.abs(got).max()
 

@@ -68,26 +68,28 @@ def chain_nodes(dofs: NDArray[np.int64]) -> list[int]:
     return [int(n) for n in nodes]
 
 
-def chain_condensation(K: Any, stations: FloatArray, nodes: list[int]) -> FloatArray:
+def chain_condensation(K: Any, lengths: FloatArray, nodes: list[int]) -> FloatArray:
     """The exact static condensation of a straight beam chain onto some of its nodes.
 
     Args:
-        K: (6m, 6m) stiffness of a chain of two-node elements in its local axes, node
-            ``j`` at ``(stations[j], 0, 0)`` (dense, or scipy.sparse).
-        stations: (m,) node positions along the chain [m], increasing.
+        K: (6m, 6m) stiffness of a chain of two-node elements along its local x axis
+            (dense, or scipy.sparse).
+        lengths: (m - 1,) the elements' lengths [m], as ``K`` was built from them (the
+            rigid offsets must be the elements' own).
         nodes: (nb,) the nodes kept, increasing.
 
     Returns:
         (6 nb, 6 nb) the condensed stiffness, DOFs in the order of ``nodes``. Parts beyond
         the first and the last node kept (free overhangs) add no stiffness.
     """
-    x = np.asarray(stations, dtype=float)
+    h = np.asarray(lengths, dtype=float)
+    x = np.concatenate([[0.0], np.cumsum(h)])
     m = x.size
     j = np.arange(1, m)
     rows = np.broadcast_to((6 * j)[:, None, None] + _SIX[None, :, None], (m - 1, 6, 6))
     cols = np.broadcast_to((6 * j - 6)[:, None, None] + _SIX[None, None, :], (m - 1, 6, 6))
     K21 = np.asarray(K[rows.ravel(), cols.ravel()], dtype=float).reshape(m - 1, 6, 6)
-    k = -K21 @ _offsets(-np.diff(x))  # each element's stiffness with its first node fixed
+    k = -K21 @ _offsets(-h)  # each element's stiffness with its first node fixed
     k = 0.5 * (k + np.transpose(k, (0, 2, 1)))
     nb = len(nodes)
     out = np.zeros((6 * nb, 6 * nb))

@@ -43,7 +43,7 @@ Smaller links get every fixed-interface mode (dense)."""
 def craig_bampton_family(
     K: Any, M: Any, boundary: list[int],
     cache: MutableMapping[Any, Any] | None = None,
-    stations: FloatArray | None = None,
+    lengths: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
 
@@ -58,9 +58,9 @@ def craig_bampton_family(
         cache: the caller's cache (a Robot's): equal links (same ``K``, ``M`` and
             boundary, compared by a digest of their bytes) share one reduction, whose
             arrays are then read-only.
-        stations: (m,) for a straight chain of two-node elements along its local x axis,
-            its node positions [m], the boundary being whole nodes: the boundary block of
-            ``Kr`` is then condensed by flexibilities
+        lengths: (m - 1,) for a straight chain of two-node elements along its local x
+            axis, its elements' lengths [m], the boundary being whole nodes: the boundary
+            block of ``Kr`` is then condensed by flexibilities
             (:func:`pinflex.core.chains.chain_condensation`), which does not lose digits
             as the mesh is refined; None: ``Psi^T K Psi``.
 
@@ -90,13 +90,11 @@ def craig_bampton_family(
         h = hashlib.sha256()
         for x in parts:
             h.update(np.ascontiguousarray(x).data)
-        # (not the stations: equal matrices are equal elements, whose stations, measured
-        # on each link's placed nodes, differ in the last digits; one family for both)
         key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
-               stations is not None, h.digest())
+               lengths is not None, h.digest())  # equal matrices: equal elements
         hit = cache.get(key)
         if hit is None:
-            hit = craig_bampton_family(Kc, Mc, boundary, stations=stations)
+            hit = craig_bampton_family(Kc, Mc, boundary, lengths=lengths)
             red = hit[3]
             tail = () if red.tail is None else (red.tail.H1, red.tail.H2, red.tail.P1,
                                                 red.tail.P2, red.tail.P3)
@@ -108,7 +106,7 @@ def craig_bampton_family(
     n = K.shape[0]
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)
-    guyan = None if stations is None else chain_condensation(K, stations, chain_nodes(b))
+    guyan = None if lengths is None else chain_condensation(K, lengths, chain_nodes(b))
     if i.size > DENSE_MAX:
         return _family_sparse(K, M, b, i, guyan)
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]

@@ -156,7 +156,7 @@ def _fixed_interface_modes(kii: Any, mii: Any, n_modes: int) -> tuple[FloatArray
 
 def craig_bampton(
     K: MatrixLike, M: MatrixLike, boundary: Sequence[int] | ArrayLike, n_modes: int,
-    stations: FloatArray | None = None,
+    lengths: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Reduce by Craig-Bampton: boundary DOFs plus fixed-interface modal coordinates.
 
@@ -170,9 +170,9 @@ def craig_bampton(
         M: (n, n) symmetric mass.
         boundary: (nb,) indices of the boundary DOFs.
         n_modes: Number of fixed-interface modes kept, ``0 <= n_modes < n - nb``.
-        stations: (m,) for a straight chain of two-node elements along its local x axis,
-            its node positions [m] (the boundary whole nodes, in order): the boundary block
-            of ``Kr`` is condensed by flexibilities
+        lengths: (m - 1,) for a straight chain of two-node elements along its local x
+            axis, its elements' lengths [m] (the boundary whole nodes, in order): the
+            boundary block of ``Kr`` is condensed by flexibilities
             (:func:`pinflex.core.chains.chain_condensation`), which keeps its digits on a
             fine mesh; None: ``T^T K T``.
 
@@ -203,8 +203,8 @@ def craig_bampton(
     # The boundary-modal coupling of K vanishes exactly in theory; remove the rounding.
     kr[: b.size, b.size :] = 0.0
     kr[b.size :, : b.size] = 0.0
-    if stations is not None:
-        kr[: b.size, : b.size] = chain_condensation(k, stations, chain_nodes(b))
+    if lengths is not None:
+        kr[: b.size, : b.size] = chain_condensation(k, lengths, chain_nodes(b))
     return kr, _project(m, t), t
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from pinflex.core.assembly.links import beam_axes, local_link_matrices
+from pinflex.core.assembly.links import beam_axes, element_lengths, local_link_matrices
 from pinflex.core.elements.beam import local_axes
 from pinflex.core.families import craig_bampton_family, reduction_of
 from pinflex.core.reduction import craig_bampton
@@ -253,7 +253,7 @@ def reduce_beam(beam: Beam, boundary_nodes: list[int], n_modes: int,
     Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
-    Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k, stations)
+    Kr, Mr, T = craig_bampton(Kl, Ml, dofs, k, element_lengths(beam))
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=k, recovery=(stations, T), kind="reduced",
                    reduction=reduction_of(Kl, Ml, dofs, T))
@@ -274,7 +274,7 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
     Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
-    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, stations)
+    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, element_lengths(beam))
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
                    recovery=(stations, T), kind="reduced", reduction=red)

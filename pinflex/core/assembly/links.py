@@ -70,6 +70,20 @@ def straight_link_matrices(
     return K, M
 
 
+def element_lengths(b: Beam) -> FloatArray:
+    """(m - 1,) a meshed link's element lengths [m], as its local matrices are built.
+
+    Rounded to 1e-12 m: links equal to that share their matrices.
+
+    Raises:
+        ModelError: an element of zero length.
+    """
+    L = np.linalg.norm(np.diff(b.nodes, axis=0), axis=1)
+    if np.any(L <= 1e-12):
+        raise ModelError(f"link {b.name!r}: zero-length beam element")
+    return np.round(L, 12)
+
+
 def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
                         ) -> tuple[LinkMatrix, LinkMatrix]:
     """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs.
@@ -82,10 +96,7 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
     """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
-    L = np.linalg.norm(np.diff(b.nodes, axis=0), axis=1)
-    if np.any(L <= 1e-12):
-        raise ModelError(f"link {b.name!r}: zero-length beam element")
-    args = (tuple(np.round(L, 12).tolist()), b.section, b.material, b.theory,
+    args = (tuple(element_lengths(b).tolist()), b.section, b.material, b.theory,
             b.mass_model == "lumped", b.sections)
     if cache is None:
         return straight_link_matrices(*args)
