@@ -145,6 +145,21 @@ def test_each_pose_states_its_error_bound_against_the_full_mesh() -> None:
     assert auto.to_dict()["error_estimate_max"] == float(e.max())
 
 
+def test_options_mapping_keeps_its_formulation(robot: pinflex.Robot) -> None:
+    """options={"formulation": "condensed"} was overwritten by the formulation shortcut's
+    default None: the map ran the exact formulation, silently. Reference: the same pose by
+    pinflex.modes with the condensed formulation (the full mesh: bound 0)."""
+    grid = {"mot1": [0.0, 0.1]}
+    by_options = maps.map(robot, grid=grid, n=4, track=False,
+                          options={"formulation": "condensed"})
+    by_shortcut = maps.map(robot, grid=grid, n=4, track=False, formulation="condensed")
+    assert by_options.options.formulation == "condensed"
+    np.testing.assert_array_equal(by_options.frequencies_hz, by_shortcut.frequencies_hz)
+    ref = pinflex.modes(robot, pose={"mot1": 0.1}, n=4, formulation="condensed")
+    np.testing.assert_allclose(by_options.frequencies_hz[1], ref.frequencies_hz, rtol=1e-12)
+    assert np.all(by_options.error_estimate == 0)
+
+
 def test_pose_by_name_or_dict_for_other_joints(robot: pinflex.Robot) -> None:
     a = maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=3, pose="home")
     b = maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=3, pose={"mot2": 0.15})

@@ -110,8 +110,8 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
         pose: for an actuator grid, the values of the actuated joints not on the grid: a
             pose name from flex.toml or {joint: value}; None: flex.toml's default pose.
         formulation: "exact" or "condensed" (a shortcut for ``options.formulation``).
-        options: a :class:`pinflex.Options`, or a mapping of its fields (beam, elements,
-            lumped, stiffness, reduce).
+        options: a :class:`pinflex.Options`, or a mapping of its fields (formulation,
+            beam, elements, lumped, stiffness, reduce, tolerance).
         stiffness_frame: also compute the Cartesian stiffness at this frame.
         stiffness_entry: which number of it to keep, see :data:`STIFFNESS_ENTRIES`.
         track: follow modes by shape (MAC) into ``tracked_hz``.
@@ -188,7 +188,9 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     if isinstance(options, Options) or options is None:
         opts = make_options(options, formulation=formulation)
     else:
-        opts = make_options(None, **{**dict(options), "formulation": formulation})
+        # the mapping's fields, then the shortcut if given (a None shortcut is "not
+        # given": it must not undo the mapping's formulation)
+        opts = make_options(make_options(None, **dict(options)), formulation=formulation)
 
     header: dict[str, Any] = {
         "robot": robot.name, "kind": kind, "frame": frame, "n": n,
