@@ -106,9 +106,8 @@ def craig_bampton_family(
     n = K.shape[0]
     b = np.asarray(boundary, dtype=np.int64)
     i = np.setdiff1d(np.arange(n), b)
-    guyan = None if lengths is None else chain_condensation(K, lengths, chain_nodes(b))
     if i.size > DENSE_MAX:
-        return _family_sparse(K, M, b, i, guyan)
+        return _family_sparse(K, M, b, i, lengths)
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
     Mii, Mib = M[np.ix_(i, i)], M[np.ix_(i, b)]
     try:
@@ -120,11 +119,20 @@ def craig_bampton_family(
     w2, phi = sla.eigh(Kii, Mii)
     B = Mii @ psi + Mib
     return _reduced(K, M, b, i, psi, phi, B, sla.cho_solve(fac, B), w2, float("inf"),
-                    guyan=guyan)
+                    guyan=_guyan(K, lengths, b))
+
+
+def _guyan(K: Any, lengths: FloatArray | None, b: NDArray[np.int64]) -> FloatArray | None:
+    """The boundary block by :func:`~pinflex.core.chains.chain_condensation` (None: none).
+
+    Called once the interior is known to be positive definite (its factorisation
+    succeeded), so that a link its boundary does not restrain is refused as such.
+    """
+    return None if lengths is None else chain_condensation(K, lengths, chain_nodes(b))
 
 
 def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
-                   guyan: FloatArray | None = None
+                   lengths: FloatArray | None = None
                    ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """:func:`craig_bampton_family` of a large link: sparse LU, the first modes by eigsh.
 
@@ -133,6 +141,7 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
     static modes and the first :data:`FAMILY_MAX` fixed-interface modes in a fraction of
     a second. The error bound uses the next eigenvalue as its cut; the residual vectors
     (:func:`residual_model`) use the sums over the whole spectrum that one more solve gives.
+    ``lengths``: as in :func:`craig_bampton_family`.
     """
     Ks, Ms, Kii, Mii, Mib, lu, psi = _sparse_interior(K, M, b, i)
     k = min(FAMILY_MAX, i.size - 2)
@@ -149,7 +158,8 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
                         P1=MPhi.T @ KiiB, P2=symmetric_part(phi.T @ MPhi), P3=MPhi.T @ S2)
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
-    return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static, guyan)
+    return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static,
+                    _guyan(K, lengths, b))
 
 
 def _sparse_interior(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
