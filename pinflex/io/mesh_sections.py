@@ -174,7 +174,7 @@ def _shape(scaled: list[Any]) -> tuple[FloatArray, tuple[float, float]]:
     cross other triangles, and a link's axis need not be the mesh's: the same shape,
     shifted, up to rounding of its vertices, which the exact key of :func:`_properties`
     tells apart. Without this, the Gepetto 5-bar with 20 elements per link took 33
-    sectionproperties solves (38 s).
+    sectionproperties solves (25 s).
     """
     from trimesh.path.polygons import second_moments
 
