@@ -133,7 +133,7 @@ def _warn_roundoff(a: Assembly, eig: Eigen, tolerance: float,
 
     A finely meshed link's stiffness entries grow as the cube of its element count; a low
     mode's frequency then carries their rounding (the 3T1R with 400 Euler elements per
-    link: 2.7e-3 off its converged frequency, the default reduction 7.6e-10). Once per
+    link: 7.9e-4 off its converged first frequency, the default reduction 7.6e-10). Once per
     model size in ``cache`` (a Robot's: a map says it once, not at every pose).
     """
     key = ("round-off warned", a.n)

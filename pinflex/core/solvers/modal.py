@@ -143,9 +143,10 @@ def roundoff_estimates(K: Any, M: Any, omega2: FloatArray, shapes: FloatArray) -
     own size times the unit round-off ``u``. A finely meshed full model holds stiffness
     entries that grow as the cube of the element count while its low modes' stiffness
     does not; there this is what its frequencies can be trusted to. Measured against the
-    converged frequencies of the bundled robots' full meshes (100 to 2000 elements per
-    link): the error was 0.02 to 0.7 times it where round-off dominates, and up to 5 times
-    it on a few modes (the 3T1R's fourth at 100 elements): an estimate, not a bound.
+    converged frequencies of the bundled robots' full meshes where round-off dominates
+    (the 3T1R with 100 to 400 elements per link, the five-bar with 1000 and 2000, the
+    2-PRRR with 1000, the 6-UPS with 400 and 1000; 8 modes, solved by :func:`_sparse`):
+    the error was 0.02 to 0.56 times it. An estimate, not a bound.
 
     Args:
         K: (N, N) stiffness, dense or scipy.sparse.
@@ -481,8 +482,17 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
     # digits at every run (it differed by up to 2e-8 on a low mode); random, not a
     # constant vector, which a symmetric robot's antisymmetric modes are orthogonal to.
     v0 = np.random.default_rng(0).standard_normal(K.shape[0])
-    Kc, Mc = sp.csc_matrix(K), sp.csc_matrix(M)
-    s = _shift(K, M) if singular else 0.0
+    # Scaled to a unit stiffness diagonal, D K D and D M D (the same pairs, shapes D x):
+    # a fine mesh's rotations and translations then weigh alike in the factorisation.
+    # Measured against the converged frequencies of the full meshes: the five-bar with
+    # 1000 and 2000 elements per link 1.4e-5 -> 3.9e-6 and 1.2e-4 -> 3.2e-5, the 3T1R with
+    # 200 and 400 6.6e-4 -> 2.6e-5 and 3.7e-3 -> 7.9e-4, the 6-UPS with 1000 2.4e-5 ->
+    # 1.4e-5 (largest of 8 modes; 2026-12-24).
+    dk = np.asarray(K.diagonal(), dtype=float)
+    scale = 1.0 / np.sqrt(np.where(dk > 0.0, dk, 1.0))
+    D = sp.diags(scale)
+    Kc, Mc = sp.csc_matrix(D @ K @ D), sp.csc_matrix(D @ M @ D)
+    s = _shift(Kc, Mc) if singular else 0.0
     while True:
         try:
             w, V = spla.eigsh(Kc, k=k, M=Mc, sigma=-s, which="LM", v0=v0)
@@ -493,6 +503,6 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
             if s != 0.0 or "singular" not in str(exc):
                 raise AnalysisError(f"the sparse eigensolver failed: {exc}") from exc
             log.info("the stiffness is singular in rounding (%s): solved shifted", exc)
-            s = _shift(K, M)
+            s = _shift(Kc, Mc)
     order = np.argsort(w)
-    return w[order], V[:, order]
+    return w[order], scale[:, None] * V[:, order]
