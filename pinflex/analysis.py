@@ -133,12 +133,15 @@ def _warn_roundoff(a: Assembly, eig: Eigen, tolerance: float,
 
     A finely meshed link's stiffness entries grow as the cube of its element count; a low
     mode's frequency then carries their rounding (the 3T1R with 400 Euler elements per
-    link: 7.9e-4 off its converged first frequency, the default reduction 7.6e-10). Once per
-    model size in ``cache`` (a Robot's: a map says it once, not at every pose).
+    link: 7.9e-4 off its converged first frequency, the default reduction 7.6e-10).
+    Estimated once per model size in ``cache`` (a Robot's: the first pose of a map or an
+    Analyzer says it, the next poses of the same mesh cost nothing more).
     """
-    key = ("round-off warned", a.n)
-    if cache is not None and key in cache:
-        return
+    key = ("round-off checked", a.n)
+    if cache is not None:
+        if key in cache:
+            return
+        cache[key] = True
     est = roundoff_estimates(a.K, a.M, eig.omega2, eig.shapes)
     if est.size and float(est.max()) > tolerance:
         k = int(np.argmax(est))
@@ -146,8 +149,6 @@ def _warn_roundoff(a: Assembly, eig: Eigen, tolerance: float,
                     "its frequencies (mode %d, a first-order estimate); the default "
                     "reduction (reduce=\"auto\") keeps the links' digits",
                     a.structure.name, a.n, float(est[k]), k + 1)
-        if cache is not None:
-            cache[key] = True
 
 
 def modes(

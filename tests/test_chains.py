@@ -98,6 +98,6 @@ def test_fine_full_mesh_says_its_round_off(caplog: pytest.LogCaptureFixture) -> 
     est = roundoff_estimates(fine.assembly.K, fine.assembly.M,
                              (2 * np.pi * fine.frequencies_hz) ** 2, fine.shapes)
     err = np.abs(fine.frequencies_hz / coarse.frequencies_hz - 1)
-    # measured: errors up to 2.6e-5 (5.5e-6 on the first), at most 0.56 of the estimate
+    # measured: errors up to 3.3e-5, at most 0.28 of the estimate
     # (3.5e-3 on the first); the 20-element mesh is converged to 1e-7
     assert np.all(err <= est), (err, est)

@@ -146,7 +146,8 @@ def roundoff_estimates(K: Any, M: Any, omega2: FloatArray, shapes: FloatArray) -
     converged frequencies of the bundled robots' full meshes where round-off dominates
     (the 3T1R with 100 to 400 elements per link, the five-bar with 1000 and 2000, the
     2-PRRR with 1000, the 6-UPS with 400 and 1000; 8 modes, solved by :func:`_sparse`):
-    the error was 0.02 to 0.56 times it. An estimate, not a bound.
+    the error was 0.01 to 0.3 times it, except the 3T1R with 100 elements, whose largest
+    error (2.2e-6) was 1.04 times its estimate on one mode. An estimate, not a bound.
 
     Args:
         K: (N, N) stiffness, dense or scipy.sparse.
@@ -465,6 +466,18 @@ def _shift(K: FloatArray | sp.spmatrix, M: FloatArray | sp.spmatrix) -> float:
     return float(1e-6 * kd / md) if md > 0 else 1.0
 
 
+def _scaled(A: Any, scale: FloatArray) -> sp.csc_matrix:
+    """``diag(scale) A diag(scale)`` as a new CSC matrix, entry by entry (O(nnz)).
+
+    Two sparse products with ``scipy.sparse.diags`` took 1.0 ms on the five-bar's 477-DOF
+    full mesh, a sixth of its solve.
+    """
+    C = sp.csc_matrix(A, dtype=float, copy=True)
+    cols = np.repeat(np.arange(C.shape[1]), np.diff(C.indptr))
+    C.data *= scale[C.indices] * scale[cols]
+    return C
+
+
 def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
             ) -> tuple[FloatArray, FloatArray]:
     """The ``k`` lowest pairs by shift-invert Lanczos (ARPACK).
@@ -484,14 +497,15 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
     v0 = np.random.default_rng(0).standard_normal(K.shape[0])
     # Scaled to a unit stiffness diagonal, D K D and D M D (the same pairs, shapes D x):
     # a fine mesh's rotations and translations then weigh alike in the factorisation.
-    # Measured against the converged frequencies of the full meshes: the five-bar with
-    # 1000 and 2000 elements per link 1.4e-5 -> 3.9e-6 and 1.2e-4 -> 3.2e-5, the 3T1R with
-    # 200 and 400 6.6e-4 -> 2.6e-5 and 3.7e-3 -> 7.9e-4, the 6-UPS with 1000 2.4e-5 ->
-    # 1.4e-5 (largest of 8 modes; 2026-12-24).
+    # Measured against the converged frequencies of the full meshes (largest error of 8
+    # modes, 2026-12-24): the 3T1R with 200 and 400 elements per link 6.6e-4 -> 3.3e-5 and
+    # 3.7e-3 -> 7.6e-4, the five-bar with 1000 and 2000 1.4e-5 -> 2.6e-6 and 1.2e-4 ->
+    # 8.7e-5, the 6-UPS with 1000 2.4e-5 -> 1.2e-5; the 2-PRRR with 1000 (shifted: it has
+    # mechanisms) 2.9e-6 -> 1.1e-5. Beyond the 3T1R's, these move with the last digits
+    # (scaled by sparse products instead, they read 3.9e-6, 3.2e-5, 1.4e-5 and 3.7e-6).
     dk = np.asarray(K.diagonal(), dtype=float)
     scale = 1.0 / np.sqrt(np.where(dk > 0.0, dk, 1.0))
-    D = sp.diags(scale)
-    Kc, Mc = sp.csc_matrix(D @ K @ D), sp.csc_matrix(D @ M @ D)
+    Kc, Mc = _scaled(K, scale), _scaled(M, scale)
     s = _shift(Kc, Mc) if singular else 0.0
     while True:
         try:
