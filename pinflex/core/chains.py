@@ -61,7 +61,7 @@ def chain_nodes(dofs: NDArray[np.int64]) -> list[int]:
     """
     d = np.asarray(dofs, dtype=np.int64)
     nodes = d[::6] // 6
-    if d.size % 6 or np.any(d != (6 * nodes[:, None] + np.arange(6)).ravel()) or np.any(
+    if d.size % 6 or np.any(d != (6 * nodes[:, None] + _SIX).ravel()) or np.any(
             np.diff(nodes) <= 0):
         raise ModelError(f"a chain's boundary must be whole nodes in increasing order; got "
                          f"DOFs {d.tolist()}")
@@ -102,3 +102,20 @@ def chain_condensation(K: Any, lengths: FloatArray, nodes: list[int]) -> FloatAr
         Ks = P.T @ _scaled_solve(F[None], P[None])[0]
         out[6 * p : 6 * p + 12, 6 * p : 6 * p + 12] += 0.5 * (Ks + Ks.T)
     return out
+
+
+def boundary_block(K: Any, lengths: FloatArray | None, dofs: NDArray[np.int64]
+                   ) -> FloatArray | None:
+    """A reduction's boundary block by :func:`chain_condensation`, or None without lengths.
+
+    For the Craig-Bampton reductions (:mod:`pinflex.core.families`,
+    :func:`pinflex.core.reduction.craig_bampton`): called once the interior is known to be
+    positive definite (its factorisation succeeded), so that a link its boundary does not
+    restrain is refused as such.
+
+    Args:
+        K: as in :func:`chain_condensation`.
+        lengths: as in :func:`chain_condensation`, or None (no chain: no block).
+        dofs: (6 nb,) the boundary DOFs, whole nodes in increasing order.
+    """
+    return None if lengths is None else chain_condensation(K, lengths, chain_nodes(dofs))

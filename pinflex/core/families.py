@@ -25,7 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-from pinflex.core.chains import chain_condensation, chain_nodes
+from pinflex.core.chains import boundary_block
 from pinflex.core.reduction import symmetric_part
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, SpectrumTail, evolve
@@ -119,16 +119,7 @@ def craig_bampton_family(
     w2, phi = sla.eigh(Kii, Mii)
     B = Mii @ psi + Mib
     return _reduced(K, M, b, i, psi, phi, B, sla.cho_solve(fac, B), w2, float("inf"),
-                    guyan=_guyan(K, lengths, b))
-
-
-def _guyan(K: Any, lengths: FloatArray | None, b: NDArray[np.int64]) -> FloatArray | None:
-    """The boundary block by :func:`~pinflex.core.chains.chain_condensation` (None: none).
-
-    Called once the interior is known to be positive definite (its factorisation
-    succeeded), so that a link its boundary does not restrain is refused as such.
-    """
-    return None if lengths is None else chain_condensation(K, lengths, chain_nodes(b))
+                    guyan=boundary_block(K, lengths, b))
 
 
 def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
@@ -159,7 +150,7 @@ def _family_sparse(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64],
     static = np.zeros((K.shape[0], b.size))
     static[i] = KiiB
     return _reduced(Ks, Ms, b, i, psi, phi, B, KiiB, w2, cut, tail, static,
-                    _guyan(K, lengths, b))
+                    boundary_block(K, lengths, b))
 
 
 def _sparse_interior(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]

@@ -26,7 +26,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from pinflex.core.chains import chain_condensation, chain_nodes
+from pinflex.core.chains import boundary_block
 from pinflex.core.elements import beam
 from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError, ModelError
@@ -203,8 +203,9 @@ def craig_bampton(
     # The boundary-modal coupling of K vanishes exactly in theory; remove the rounding.
     kr[: b.size, b.size :] = 0.0
     kr[b.size :, : b.size] = 0.0
-    if lengths is not None:
-        kr[: b.size, : b.size] = chain_condensation(k, lengths, chain_nodes(b))
+    block = boundary_block(k, lengths, b)
+    if block is not None:
+        kr[: b.size, : b.size] = block
     return kr, _project(m, t), t
 
 
