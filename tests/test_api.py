@@ -167,8 +167,9 @@ def test_layout_node_rows_leave_out_the_modal_coordinates_only() -> None:
 
 
 def test_wheel_carries_robots(tmp_path: Path) -> None:
+    # -v: the build backend's own output, where setuptools' warnings are
     proc = subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-v", "-w", str(tmp_path), str(ROOT)],
         capture_output=True, text=True, timeout=300,
     )
     if proc.returncode != 0:
@@ -176,8 +177,11 @@ def test_wheel_carries_robots(tmp_path: Path) -> None:
     wheel = next(tmp_path.glob("pinflex-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     for robot in pinflex.bundled_robots():
-        for f in ("robot.urdf", "flex.toml"):
+        for f in ("robot.urdf", "flex.toml", "README.md"):
             assert f"pinflex/robots/{robot}/{f}" in names
+    # a robot folder Python can import but pyproject.toml does not list: "Package would be
+    # ignored" (setuptools >= 69), a warning every user building the wheel sees
+    assert "BuildBackendWarning" not in proc.stdout + proc.stderr
 
 
 @pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")), ids=lambda p: p.name)
