@@ -198,3 +198,27 @@ def test_without_sectionproperties_the_error_says_how_to_install(tmp_path, monke
     monkeypatch.setitem(sys.modules, "sectionproperties.analysis.section", None)
     with pytest.raises(MissingExtraError, match=r'pip install "pinflex\[mesh\]"'):
         pinflex.modes(pinflex.load(mesh_dir), n=2)
+
+
+def test_off_axis_warning_is_said_once_per_robot(tmp_path, caplog):
+    """A bar whose cuts sit 4 mm off the beam axis (26 % of sqrt(A)): one warning for the
+    link, not one more at every analysis with other options (each cuts its sections again);
+    a robot loaded anew says it again."""
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    box = trimesh.creation.box(extents=(0.012, 0.02, 0.25))
+    box.apply_translation([0.0, 0.004, 0.0])
+    box.export(mesh_dir / "meshes" / "distal_1.stl")
+
+    def said() -> int:
+        return sum("links.distal_1" in r.getMessage() and "off the beam axis" in r.getMessage()
+                   for r in caplog.records)
+
+    robot = pinflex.load(mesh_dir)
+    with caplog.at_level("WARNING", logger="pinflex.io.mesh_sections"):
+        pinflex.modes(robot, n=2)
+        assert said() == 1
+        for kw in ({"elements": 6}, {"beam": "timoshenko"}, {"reduce": False}):
+            pinflex.modes(robot, n=2, **kw)
+        assert said() == 1
+        pinflex.modes(pinflex.load(mesh_dir), n=2)
+        assert said() == 2

@@ -228,7 +228,7 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
     keys = ("A", "Iy", "Iz", "J")
     vals = np.array([[p[k] for k in keys] for p in props])
     spread = (vals.max(0) - vals.min(0)) / vals.max(0)
-    _warn(props, where, mesh_file)
+    _warn(props, where, mesh_file, cache)
     name = mesh_file.name
     if np.all(spread <= UNIFORM):
         mid = int(np.argmin([abs(s - 0.5 * L) for s in st]))
@@ -247,10 +247,18 @@ def _section(p: dict[str, float], source: str) -> Section:
                    source=source)
 
 
-def _warn(props: list[dict[str, float]], where: str, mesh_file: Path) -> None:
-    """One warning per link: cuts off the beam axis, or principal axes off local y, z."""
+def _warn(props: list[dict[str, float]], where: str, mesh_file: Path,
+          cache: dict[object, object]) -> None:
+    """One warning per link: cuts off the beam axis, or principal axes off local y, z.
+
+    Said once per link and ``cache`` (a robot's): its sections are cut again for other
+    options (another mesh, beam theory or reduction), and the same warning each time
+    was noise.
+    """
+    said = cast("set[tuple[str, str, str]]", cache.setdefault(("warned",), set()))
     off = max(math.hypot(p["cy"], p["cz"]) / math.sqrt(p["A"]) for p in props)
-    if off > 0.1:
+    if off > 0.1 and (where, mesh_file.name, "off axis") not in said:
+        said.add((where, mesh_file.name, "off axis"))
         d = max(math.hypot(p["cy"], p["cz"]) for p in props)
         log.warning("%s: the cuts of %s have their centroid up to %.3g m off the beam axis "
                     "(%.0f %% of the section's size); the beam runs through the joints", where,
@@ -258,7 +266,8 @@ def _warn(props: list[dict[str, float]], where: str, mesh_file: Path) -> None:
     ang = max(abs(0.5 * math.degrees(math.atan2(-2.0 * p["Iyz"], p["Iy"] - p["Iz"])))
               for p in props)
     prod = max(abs(p["Iyz"]) / math.sqrt(p["Iy"] * p["Iz"]) for p in props)
-    if prod > 0.01:
+    if prod > 0.01 and (where, mesh_file.name, "principal axes") not in said:
+        said.add((where, mesh_file.name, "principal axes"))
         log.warning("%s: the cuts of %s have principal axes up to %.2g deg from the beam's "
                     "local y, z; their product of inertia Iyz is ignored", where, mesh_file.name,
                     ang)
