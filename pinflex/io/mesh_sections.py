@@ -204,7 +204,8 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
         element_mids: arc length of each element's mid-point from end 1 [m].
         nu: Poisson's ratio of the material [-] (shear areas).
         where: prefix of messages (flex.toml key of the link).
-        cache: results by cut geometry (identical cuts are solved once).
+        cache: results by cut geometry (identical cuts are solved once), and the
+            warnings already said (each is said once per link).
 
     Returns:
         A 1-tuple (prismatic) or one section per element, each with a ``source`` naming
