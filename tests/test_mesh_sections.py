@@ -222,3 +222,24 @@ def test_off_axis_warning_is_said_once_per_robot(tmp_path, caplog):
         assert said() == 1
         pinflex.modes(pinflex.load(mesh_dir), n=2)
         assert said() == 2
+
+
+def test_other_options_of_the_same_mesh_cut_nothing_again(tmp_path, monkeypatch):
+    """A link's sections depend on its geometry and stations, not on the beam theory or
+    the reduction: analyses with those changed reuse the cuts (on the Gepetto Delta they
+    took 0.07-0.09 s a call); other elements are other stations, cut anew."""
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    cuts = []
+    real = ms.cut_polygons
+    monkeypatch.setattr(ms, "cut_polygons", lambda *a, **k: cuts.append(1) or real(*a, **k))
+    robot = pinflex.load(mesh_dir)
+    first = pinflex.modes(robot, n=2)
+    made = len(cuts)
+    assert made > 0
+    for kw in ({"beam": "timoshenko"}, {"reduce": False}, {"formulation": "condensed"}):
+        pinflex.modes(robot, n=2, **kw)
+    assert len(cuts) == made
+    again = pinflex.modes(robot, n=2)
+    np.testing.assert_array_equal(again.frequencies_hz, first.frequencies_hz)
+    pinflex.modes(robot, n=2, elements=6)
+    assert len(cuts) > made

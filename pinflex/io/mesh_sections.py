@@ -204,8 +204,10 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
         element_mids: arc length of each element's mid-point from end 1 [m].
         nu: Poisson's ratio of the material [-] (shear areas).
         where: prefix of messages (flex.toml key of the link).
-        cache: results by cut geometry (identical cuts are solved once), and the
-            warnings already said (each is said once per link).
+        cache: the sections of each link geometry and stations (another beam theory or
+            reduction of the same mesh cuts nothing again), results by cut geometry
+            (identical cuts are solved once), and the warnings already said (each is
+            said once per link).
 
     Returns:
         A 1-tuple (prismatic) or one section per element, each with a ``source`` naming
@@ -218,6 +220,25 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
     _sectionproperties()
     cache = {} if cache is None else cache
     a, b = (np.asarray(e, dtype=float) for e in ends)
+    # per link (``where``): each link says its own warnings
+    key = ("sections", where, str(mesh_file), np.asarray(origin, dtype=float).tobytes(),
+           tuple(float(v) for v in scale), a.tobytes(), b.tobytes(),
+           np.asarray(z_ref, dtype=float).tobytes(), np.asarray(x_ref, dtype=float).tobytes(),
+           tuple(float(s) for s in element_mids), round(nu, 6))
+    hit = cache.get(key)
+    if isinstance(hit, tuple):
+        return cast("tuple[Section, ...]", hit)
+    out = _cut_sections(mesh_file, origin, scale, a, b, z_ref, x_ref, element_mids, nu,
+                        where, cache)
+    cache[key] = out
+    return out
+
+
+def _cut_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float], a: FloatArray,
+                  b: FloatArray, z_ref: FloatArray, x_ref: FloatArray,
+                  element_mids: Sequence[float], nu: float, where: str,
+                  cache: dict[object, object]) -> tuple[Section, ...]:
+    """:func:`mesh_sections` of a link not cut before (``a``, ``b``: its ends)."""
     L = float(np.linalg.norm(b - a))
     axes = local_axes(a[None], b[None], np.stack([z_ref, x_ref])[None])[0]
     mesh = placed_mesh(mesh_file, origin, scale, where)
