@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, MutableMapping
+from collections.abc import Mapping, MutableMapping, Sequence
 from dataclasses import replace
 from typing import Any, cast
 
@@ -12,15 +12,23 @@ import pinocchio as pin
 import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
+from scipy.sparse.linalg import ArpackError
 
 from pinflex._blas import one_blas_thread
 from pinflex.core.assembly import Assembly, assemble, dense
-from pinflex.core.autoreduce import error_estimates, link_sizing, solve_auto
+from pinflex.core.assembly.batch import assemble_many
+from pinflex.core.autoreduce import (
+    error_estimates,
+    link_sizing,
+    sized_trial,
+    solve_auto,
+    trial_holds,
+)
 from pinflex.core.solvers.modal import Eigen, roundoff_estimates, solve
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
 from pinflex.core.structure import Attachment, Structure
-from pinflex.errors import ClosureError, ConfigError
+from pinflex.errors import ClosureError, ConfigError, PinflexError
 from pinflex.options import AUTO, JointStiffness, Options, check_count, make_options
 from pinflex.results import ModalResult
 from pinflex.robot.motion import (
@@ -38,6 +46,14 @@ from pinflex.robot.topology import link_body
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
+
+ANALYSIS_FAILURES: tuple[type[Exception], ...] = (PinflexError, np.linalg.LinAlgError,
+                                                  ArpackError)
+"""What makes the analysis of a pose fail without being a bug: a
+:class:`~pinflex.errors.PinflexError` (a loop that does not close, a target out of reach, a
+singular model) or a numerical failure of the solvers (a singular or not positive definite
+matrix: :class:`numpy.linalg.LinAlgError`, also scipy.linalg's; ARPACK not converging:
+:class:`scipy.sparse.linalg.ArpackError`). A map records them with the pose and goes on."""
 
 
 def assemble_at(
@@ -100,29 +116,80 @@ def solve_structure(s: Structure, n: int, opts: Options,
     plan of each topology between poses.
     """
     def asm(st: Structure) -> Assembly:
-        a = assemble(st, opts.formulation, plans=plan_cache)
-        check_assembled(a.K, a.M, st.name)  # no NaN/inf reaches the eigensolver
-        return a
+        return _checked(assemble(st, opts.formulation, plans=plan_cache))
 
     def eigen(a: Assembly, keep: NDArray[np.int64]) -> Eigen:
-        # an assembly is exactly symmetric, and so its blocks (tests/test_invariants.py)
-        if keep.size == a.n:
-            return solve(a.K, a.M, n, a.mechanisms, check_symmetric=False)
-        if sp.issparse(a.K):
-            Ks, Ms = a.K[keep][:, keep], a.M[keep][:, keep]
-        else:
-            ix = np.ix_(keep, keep)
-            Ks, Ms = dense(a.K)[ix], dense(a.M)[ix]
-        return solve(Ks, Ms, n, a.mechanisms[keep], check_symmetric=False)
+        return _eigen(a, n, keep)
 
     continuous = any(b.kind == "continuous" for b in s.beams)
     if opts.reduction == AUTO and not continuous and any(b.reduction is not None
                                                          for b in s.beams):
         return solve_auto(s, asm, eigen, opts.tolerance, start=sizing)
-    a = asm(s)
+    return _solved(asm(s), n, opts, plan_cache)
+
+
+def solve_structures(ss: Sequence[Structure], n: int, opts: Options,
+                     sizing: Mapping[str, int] | None = None,
+                     plan_cache: MutableMapping[Any, Any] | None = None
+                     ) -> list[tuple[Assembly, Eigen, FloatArray]]:
+    """:func:`solve_structure` of many structures (poses of a map), assembled together.
+
+    The same answers, pose by pose (tests/test_batch.py): the assemblies are made at once
+    (:func:`~pinflex.core.assembly.batch.assemble_many`), then each pose is solved and
+    bounded as :func:`solve_structure` does. With ``reduce="auto"`` it is each pose's first
+    trial with ``sizing`` that is assembled together; a pose whose trial fails its bound
+    takes :func:`solve_structure`, which grows it. Continuous links, or an automatic
+    reduction without a sizing, are solved pose by pose.
+
+    Raises:
+        PinflexError, numpy.linalg.LinAlgError: as :func:`solve_structure`, for the first
+            pose that fails (the others are not returned).
+    """
+    continuous = any(b.kind == "continuous" for s in ss for b in s.beams)
+    auto = opts.reduction == AUTO and any(b.reduction is not None for s in ss for b in s.beams)
+    if continuous or (auto and not sizing):
+        return [solve_structure(s, n, opts, sizing, plan_cache) for s in ss]
+    if not auto:
+        return [_solved(_checked(a), n, opts, plan_cache)
+                for a in assemble_many(ss, opts.formulation, plan_cache)]
+    sizing = cast("Mapping[str, int]", sizing)
+    trials = [sized_trial(s, sizing) for s in ss]
+    out = []
+    for s, (_, ks), a in zip(ss, trials, assemble_many([t[0] for t in trials],
+                                                      opts.formulation, plan_cache),
+                             strict=True):
+        eig = _eigen(_checked(a), n, np.arange(a.n))
+        est = error_estimates(a, eig.omega2, eig.shapes)
+        out.append((a, eig, est) if trial_holds(s, eig, est, ks, opts.tolerance)
+                   else solve_structure(s, n, opts, sizing, plan_cache))
+    return out
+
+
+def _checked(a: Assembly) -> Assembly:
+    check_assembled(a.K, a.M, a.structure.name)  # no NaN/inf reaches the eigensolver
+    return a
+
+
+def _eigen(a: Assembly, n: int, keep: NDArray[np.int64]) -> Eigen:
+    """The lowest ``n`` modes of an assembly over its coordinates ``keep``."""
+    # an assembly is exactly symmetric, and so its blocks (tests/test_invariants.py)
+    if keep.size == a.n:
+        return solve(a.K, a.M, n, a.mechanisms, check_symmetric=False)
+    if sp.issparse(a.K):
+        Ks, Ms = a.K[keep][:, keep], a.M[keep][:, keep]
+    else:
+        ix = np.ix_(keep, keep)
+        Ks, Ms = dense(a.K)[ix], dense(a.M)[ix]
+    return solve(Ks, Ms, n, a.mechanisms[keep], check_symmetric=False)
+
+
+def _solved(a: Assembly, n: int, opts: Options, plan_cache: MutableMapping[Any, Any] | None
+            ) -> tuple[Assembly, Eigen, FloatArray]:
+    """One solve of an assembly (no automatic reduction), and its bounds."""
+    continuous = any(b.kind == "continuous" for b in a.structure.beams)
     eig = solve_continuous(a, n) if continuous else solve(a.K, a.M, n, a.mechanisms,
                                                           check_symmetric=False)
-    if sp.issparse(a.K) and not any(b.reduction is not None for b in s.beams):
+    if sp.issparse(a.K) and not any(b.reduction is not None for b in a.structure.beams):
         _warn_roundoff(a, eig, opts.tolerance, plan_cache)
     return a, eig, error_estimates(a, eig.omega2, eig.shapes)
 
@@ -222,14 +289,27 @@ def _modes(
 ) -> tuple[ModalResult, Assembly]:
     n_modes = robot.flex.modes if n is None else check_count(n, "number of modes n", 1)
     with one_blas_thread():  # small dense LAPACK work: one thread is faster (see _blas)
-        p = _pose(robot, pose, q, q0)
-        s = structure_at(robot, p.q, opts)
-        check_finite(s)
-        check_memory(s, robot.name)  # before anything of the model's size is allocated
+        p, s = _prepare(robot, pose, opts, q, q0)
         at_ref = s if pose is None and q is None and q0 is None else None
         sizing = reduction_sizing(robot, n_modes, opts, at_ref) \
             if opts.reduction == AUTO else None
-        a, eig, est = solve_structure(s, n_modes, opts, sizing, robot.cache)
+        solved = solve_structure(s, n_modes, opts, sizing, robot.cache)
+    return _result(robot, p, opts, solved), solved[0]
+
+
+def _prepare(robot: Robot, pose: str | Mapping[str, float] | Target | None, opts: Options,
+             q: Any = None, q0: FloatArray | None = None) -> tuple[Pose, Structure]:
+    """The pose (loops closed) and the structure at it, checked."""
+    p = _pose(robot, pose, q, q0)
+    s = structure_at(robot, p.q, opts)
+    check_finite(s)
+    check_memory(s, robot.name)  # before anything of the model's size is allocated
+    return p, s
+
+
+def _result(robot: Robot, p: Pose, opts: Options,
+            solved: tuple[Assembly, Eigen, FloatArray]) -> ModalResult:
+    a, eig, est = solved
     res = ModalResult(
         robot=robot.name,
         pose=p.name,
@@ -245,7 +325,7 @@ def _modes(
     if log.isEnabledFor(logging.INFO):
         for i, m in enumerate(res.mechanisms):
             log.info("mechanism mode %d: %s", i + 1, m.describe())
-    return res, a
+    return res
 
 
 _UNSIZED = object()
@@ -351,6 +431,61 @@ class Analyzer:
             res, _ = _modes(self.robot, pose, self.n, self.options)  # from the URDF zero pose
         self._q = res.q
         return res
+
+    def modes_many(self, poses: Sequence[str | Mapping[str, float] | Target | None], *,
+                   errors: str = "raise") -> list[ModalResult | Exception]:
+        """:meth:`modes` at many poses, the same answers, faster: assembled together.
+
+        Each pose's loops are closed and its structure made as :meth:`modes` does; the
+        assemblies of all poses are then made at once
+        (:func:`~pinflex.core.assembly.batch.assemble_many`) and each pose solved. What a
+        pose gives does not depend on the others (nor on ``warm_start``, which this method
+        does not use). A map analyses its poses in chunks this way.
+
+        Args:
+            poses: as :meth:`modes`' ``pose``, one per analysis.
+            errors: ``"raise"``: the first pose that fails raises; ``"return"``: its
+                entry is the exception (one of :data:`ANALYSIS_FAILURES`), the other
+                poses are analysed.
+
+        Returns:
+            One :class:`~pinflex.results.ModalResult` (or exception) per pose, in order.
+        """
+        if errors not in ("raise", "return"):
+            raise ConfigError(f"errors = {errors!r} is unknown; valid: raise, return")
+        robot, opts = self.robot, self.options
+        n_modes = robot.flex.modes if self.n is None else self.n
+        out: list[ModalResult | Exception | None] = [None] * len(poses)
+        ready: list[tuple[int, Pose, Structure]] = []
+        with one_blas_thread():
+            for i, pose in enumerate(poses):
+                try:
+                    ready.append((i, *_prepare(robot, pose, opts)))
+                except ANALYSIS_FAILURES as exc:  # this pose only
+                    if errors == "raise":
+                        raise
+                    out[i] = exc
+            sizing = reduction_sizing(robot, n_modes, opts) if opts.reduction == AUTO \
+                and ready else None
+            solved: list[tuple[Assembly, Eigen, FloatArray]] | None = None
+            try:
+                solved = solve_structures([r[2] for r in ready], n_modes, opts, sizing,
+                                          robot.cache)
+            except ANALYSIS_FAILURES as exc:
+                if errors == "raise":
+                    raise
+                log.debug("a pose failed in the solve of %d poses together (%s): each "
+                          "solved alone", len(ready), exc)
+            for k, (i, p, s) in enumerate(ready):
+                if solved is not None:
+                    out[i] = _result(robot, p, opts, solved[k])
+                    continue
+                try:
+                    out[i] = _result(robot, p, opts,
+                                     solve_structure(s, n_modes, opts, sizing, robot.cache))
+                except ANALYSIS_FAILURES as exc:
+                    out[i] = exc
+        return cast("list[ModalResult | Exception]", out)
 
     def stiffness(self, frame: str | int,
                   pose: str | Mapping[str, float] | Target | None = None, *,

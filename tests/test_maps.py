@@ -14,6 +14,7 @@ import pytest
 
 import pinflex
 import pinflex.maps.mapping as maps
+import pinflex.maps.run as run_module
 from pinflex.cli.map import main as map_main
 from pinflex.errors import PinflexError
 from pinflex.maps.grid import parse_grid
@@ -21,7 +22,7 @@ from pinflex.maps.mapping import Evaluator, Outcome
 from pinflex.maps.progress import Progress
 from pinflex.maps.tracking import ModeTracker, mac_matrix
 
-_REAL_CALL = Evaluator.__call__
+_REAL_CHUNK = Evaluator.chunk
 GRID = {"mot1": np.linspace(-0.2, 0.2, 3), "mot2": np.linspace(-0.2, 0.2, 4)}
 
 
@@ -36,19 +37,28 @@ def full(robot: pinflex.Robot) -> maps.MapResult:
 
 
 class Counter:
-    """Counts (and can interrupt) Evaluator calls."""
+    """Counts the poses a map analyses (and can interrupt it after some of them).
+
+    A map analyses its poses in chunks (:meth:`Evaluator.chunk`) and writes each chunk's
+    poses when it is done; here a chunk is one pose, so that an interruption falls between
+    two poses written.
+    """
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch, stop_after: int | None = None) -> None:
         self.flats: list[int] = []
-        real = _REAL_CALL
+        real = _REAL_CHUNK
+        monkeypatch.setattr(run_module, "INPROCESS_CHUNK", 1)
 
-        def call(ev: Evaluator, flat: int) -> Outcome:
-            if stop_after is not None and len(self.flats) == stop_after:
-                raise KeyboardInterrupt
-            self.flats.append(flat)
-            return real(ev, flat)
+        def chunk(ev: Evaluator, flats: list[int]) -> list[Outcome]:
+            out = []
+            for flat in flats:
+                if stop_after is not None and len(self.flats) == stop_after:
+                    raise KeyboardInterrupt
+                self.flats.append(flat)
+                out += real(ev, [flat])
+            return out
 
-        monkeypatch.setattr(Evaluator, "__call__", call)
+        monkeypatch.setattr(Evaluator, "chunk", chunk)
 
 
 # ----------------------------------------------------------------------------- grids
@@ -291,7 +301,7 @@ def test_map_tracks_a_synthetic_crossing_in_2d(robot: pinflex.Robot,
         order = np.argsort(f)
         return Outcome(flat, f[order], s[:, order], 0, float("nan"), "")
 
-    monkeypatch.setattr(Evaluator, "__call__", fake)
+    monkeypatch.setattr(Evaluator, "chunk", lambda ev, flats: [fake(ev, f) for f in flats])
     res = maps.map(robot, grid={"mot1": gx, "mot2": gy}, n=3)
     X, Y = np.meshgrid(gx, gy, indexing="ij")
     np.testing.assert_allclose(res.tracked_hz[..., 0], 10 + X + Y)

@@ -16,6 +16,7 @@ import logging
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -26,9 +27,10 @@ from hypothesis import strategies as st
 from scipy.sparse.linalg import ArpackNoConvergence
 
 import pinflex
+import pinflex.analysis as analysis_module
 import pinflex.maps.job as job_module
 import pinflex.maps.progress as progress_module
-from pinflex.analysis import Analyzer
+import pinflex.maps.run as run_module
 from pinflex.cli.map import main as map_main
 from pinflex.errors import ConfigError, MissingExtraError, PinflexError
 from pinflex.maps.grid import MAX_COUNT, check_axes, parse_grid
@@ -103,16 +105,20 @@ def test_read_an_interrupted_map(robot: pinflex.Robot, tmp_path: Path,
                                  monkeypatch: pytest.MonkeyPatch,
                                  caplog: pytest.LogCaptureFixture) -> None:
     out = tmp_path / "m.csv"
-    real = job_module.Evaluator.__call__
+    real = job_module.Evaluator.chunk
     calls: list[int] = []
 
-    def stop(ev: job_module.Evaluator, flat: int) -> job_module.Outcome:
-        if len(calls) == 5:
-            raise KeyboardInterrupt
-        calls.append(flat)
-        return real(ev, flat)
+    def stop(ev: job_module.Evaluator, flats: list[int]) -> list[job_module.Outcome]:
+        out = []
+        for flat in flats:  # a chunk of poses, interrupted after the 5th of the map
+            if len(calls) == 5:
+                raise KeyboardInterrupt
+            calls.append(flat)
+            out += real(ev, [flat])
+        return out
 
-    monkeypatch.setattr(job_module.Evaluator, "__call__", stop)
+    monkeypatch.setattr(job_module.Evaluator, "chunk", stop)
+    monkeypatch.setattr(run_module, "INPROCESS_CHUNK", 1)  # each pose written when done
     with pytest.raises(KeyboardInterrupt):
         pinflex.map(robot, grid=GRID, n=3, out=out)
     with caplog.at_level(logging.WARNING, "pinflex"):
@@ -120,7 +126,7 @@ def test_read_an_interrupted_map(robot: pinflex.Robot, tmp_path: Path,
     assert "7 of 12 poses are not in the file" in caplog.text
     assert part.ok.ravel().tolist() == [True] * 5 + [False] * 7
     assert set(part.errors.values()) == {NOT_COMPUTED}
-    monkeypatch.setattr(job_module.Evaluator, "__call__", real)
+    monkeypatch.setattr(job_module.Evaluator, "chunk", real)
     full = pinflex.map(robot, grid=GRID, n=3, out=out)  # the rerun finishes it
     assert full.computed == 7 and pinflex.read_map(out) == full
 
@@ -464,21 +470,23 @@ def test_map_progress_on_stderr(robot: pinflex.Robot, capsys: pytest.CaptureFixt
 # ----------------------------------------------------------------------------- failures
 
 
-def test_a_bug_in_a_pose_stops_the_map(robot: pinflex.Robot,
-                                       monkeypatch: pytest.MonkeyPatch) -> None:
-    def bug(self: Analyzer, pose: object) -> None:
+@pytest.mark.parametrize("where", ["_prepare", "solve_structures"])
+def test_a_bug_in_a_pose_stops_the_map(robot: pinflex.Robot, monkeypatch: pytest.MonkeyPatch,
+                                       where: str) -> None:
+    # a map's poses are prepared one by one (loop closure, structure), then solved together
+    def bug(*args: object) -> None:
         raise TypeError("a programming error")
 
-    monkeypatch.setattr(Analyzer, "modes", bug)
+    monkeypatch.setattr(analysis_module, where, bug)
     with pytest.raises(TypeError, match="a programming error"):
         pinflex.map(robot, grid={"mot1": [0.0, 0.1]}, n=2)
 
 
 def test_a_bug_in_a_worker_process_stops_the_map(monkeypatch: pytest.MonkeyPatch) -> None:
-    def bug(self: Analyzer, pose: object) -> None:
+    def bug(*args: object) -> None:
         raise KeyError("a programming error")
 
-    monkeypatch.setattr(Analyzer, "modes", bug)  # forked workers inherit it
+    monkeypatch.setattr(analysis_module, "_prepare", bug)  # forked workers inherit it
     monkeypatch.setenv("PINFLEX_MP_START", "fork")
     with pytest.raises(KeyError, match="a programming error"):
         pinflex.map("2prrr", grid={"mot1": [0.0, 0.1]}, n=2, processes=2, chunk_size=1)
@@ -492,16 +500,45 @@ def test_a_bug_in_a_worker_process_stops_the_map(monkeypatch: pytest.MonkeyPatch
 def test_numerical_failures_are_failed_poses(robot: pinflex.Robot,
                                              monkeypatch: pytest.MonkeyPatch,
                                              exc: Exception, words: str) -> None:
-    real = Analyzer.modes
+    real = analysis_module._prepare
 
-    def fail_at_second(self: Analyzer, pose: dict) -> object:
+    def fail_at_second(robot: pinflex.Robot, pose: dict, *args: object) -> object:
         if pose["mot1"] > 0.05:
             raise exc
-        return real(self, pose)
+        return real(robot, pose, *args)
 
-    monkeypatch.setattr(Analyzer, "modes", fail_at_second)
+    monkeypatch.setattr(analysis_module, "_prepare", fail_at_second)
     res = pinflex.map(robot, grid={"mot1": [0.0, 0.1]}, n=2)
     assert res.ok.tolist() == [True, False] and words in res.errors[(1,)]
+
+
+def test_a_failure_in_the_solve_together_solves_each_pose_alone(
+        robot: pinflex.Robot, monkeypatch: pytest.MonkeyPatch,
+        caplog: pytest.LogCaptureFixture) -> None:
+    # The poses of a chunk are solved together; when one fails there (a singular model),
+    # each is solved alone: the others keep their answers, the failed one its reason.
+    grid = {"mot1": [0.0, 0.1, 0.2]}
+    ref = pinflex.map(robot, grid=grid, n=2)
+
+    def together(*args: object) -> None:
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    real = analysis_module.solve_structure
+    at = iter(range(3))
+
+    def alone(*args: Any, **kw: Any) -> object:
+        if next(at) == 1:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real(*args, **kw)
+
+    monkeypatch.setattr(analysis_module, "solve_structures", together)
+    monkeypatch.setattr(analysis_module, "solve_structure", alone)
+    with caplog.at_level(logging.DEBUG, "pinflex.analysis"):
+        res = pinflex.map(robot, grid=grid, n=2)
+    assert "each solved alone" in caplog.text
+    assert res.ok.tolist() == [True, False, True]
+    assert res.errors[(1,)] == "LinAlgError: Singular matrix"
+    np.testing.assert_array_equal(res.frequencies_hz[[0, 2]], ref.frequencies_hz[[0, 2]])
 
 
 def test_stiffness_failures(robot: pinflex.Robot, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -338,6 +338,19 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     leading block of the full one), assembled smaller. None if the bound or the band
     fails: :func:`solve_auto` then grows it over a larger assembly.
     """
+    st, ks = sized_trial(s, start)
+    a = assemble(st)
+    eig = eigen(a, np.arange(a.n))
+    est = error_estimates(a, eig.omega2, eig.shapes)
+    return (a, eig, est) if trial_holds(s, eig, est, ks, tolerance) else None
+
+
+def sized_trial(s: Structure, start: Mapping[str, int]) -> tuple[Structure, dict[str, int]]:
+    """The structure of :func:`solve_auto`'s first trial with a sizing, and its modes per link.
+
+    Each reduced link truncated to its ``start`` modes (whole clusters), or as the sizing's
+    residual model keeps it.
+    """
     sized = {b.name: b for b in s.beams if family_size(b)}
     ks = _whole(sized, {name: min(start.get(name, family_size(b)), family_size(b))
                         for name, b in sized.items()})
@@ -346,14 +359,20 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     st = evolve(s, beams=tuple(
         (with_residual(b, models[b.name]) if b.name in models
          else truncate(b, ks[b.name], memo)) if b.name in ks else b for b in s.beams))
-    a = assemble(st)
-    eig = eigen(a, np.arange(a.n))
-    est = error_estimates(a, eig.omega2, eig.shapes)
+    return st, ks
+
+
+def trial_holds(s: Structure, eig: Eigen, est: FloatArray, ks: dict[str, int],
+                tolerance: float) -> bool:
+    """True when a sized trial's answer stands: its bound within ``tolerance``, its band kept.
+
+    Else :func:`solve_auto` grows the trial (logged at DEBUG level).
+    """
     if est.size and (float(est.max()) > tolerance or not _band_kept(s, eig.omega2, ks)):
         log.debug("automatic reduction: the sized trial's bound %.3g fails; grown",
                   float(est.max()))
-        return None
-    return a, eig, est
+        return False
+    return True
 
 
 MARGIN = 0.5

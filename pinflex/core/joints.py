@@ -48,30 +48,33 @@ def offset_rows(d: FloatArray, rows: FloatArray) -> FloatArray:
 def offset_columns(rows: FloatArray, d: FloatArray) -> FloatArray:
     """:func:`offset_rows` with one offset per column (the same numbers, column by column).
 
+    Leading axes (poses of a map, :mod:`pinflex.core.assembly.batch`) broadcast: each
+    pose's numbers are those of its own call.
+
     Args:
-        rows: (6, n) displacements (or columns of a linear map) at the first points.
-        d: (n, 3) offset of each column [m], or (1, 3) one for all; a row of zeros leaves
-            its column as it is.
+        rows: (..., 6, n) displacements (or columns of a linear map) at the first points.
+        d: (..., n, 3) offset of each column [m], or (..., 1, 3) one for all; a row of zeros
+            leaves its column as it is.
     """
     out = rows.copy()
-    r0, r1, r2 = rows[3], rows[4], rows[5]
-    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
-    out[0] += r1 * d2 - r2 * d1
-    out[1] += r2 * d0 - r0 * d2
-    out[2] += r0 * d1 - r1 * d0
+    r0, r1, r2 = rows[..., 3, :], rows[..., 4, :], rows[..., 5, :]
+    d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]
+    out[..., 0, :] += r1 * d2 - r2 * d1
+    out[..., 1, :] += r2 * d0 - r0 * d2
+    out[..., 2, :] += r0 * d1 - r1 * d0
     return out
 
 
 def offsets(a: FloatArray, b: FloatArray) -> FloatArray:
-    """(n, 3) ``a - b`` row by row, rows of round-off size (as :func:`offset_rows` skips) zeroed.
+    """(..., n, 3) ``a - b`` row by row, rows of round-off size zeroed (as :func:`offset_rows`).
 
     Args:
-        a: (n, 3) end points [m].
-        b: (n, 3) start points [m].
+        a: (..., n, 3) end points [m] (leading axes: poses, as in :func:`offset_columns`).
+        b: (..., n, 3) start points [m].
     """
     d = a - b
     ad = np.abs(d)
-    d[ad[:, 0] + ad[:, 1] + ad[:, 2] < 1e-14] = 0.0
+    d[ad[..., 0] + ad[..., 1] + ad[..., 2] < 1e-14] = 0.0
     return d
 
 

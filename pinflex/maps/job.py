@@ -11,16 +11,17 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse.linalg import ArpackError
 
-from pinflex.analysis import Analyzer, stiffness_of
+from pinflex.analysis import ANALYSIS_FAILURES, Analyzer, stiffness_of
 from pinflex.errors import PinflexError
 from pinflex.options import Options
+from pinflex.results import ModalResult
 from pinflex.robot.pose import Target
 from pinflex.robot.robot import Robot, load
 
@@ -36,12 +37,11 @@ for moments [N m/rad]; ``x`` ... ``rz`` a diagonal entry of the 6x6 stiffness.""
 
 _DOF = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 
-POSE_FAILURES: tuple[type[Exception], ...] = (PinflexError, np.linalg.LinAlgError, ArpackError)
-"""What makes a pose of a map fail (recorded with its reason, the map goes on): a
-:class:`~pinflex.errors.PinflexError` (a loop that does not close, a target out of reach, a
-singular model) or a numerical failure of the solvers (a singular or not positive definite
-matrix: :class:`numpy.linalg.LinAlgError`, also scipy.linalg's; ARPACK not converging:
-:class:`scipy.sparse.linalg.ArpackError`). Any other exception is a bug: it stops the map."""
+POSE_FAILURES: tuple[type[Exception], ...] = ANALYSIS_FAILURES
+"""What makes a pose of a map fail (recorded with its reason, the map goes on):
+:data:`pinflex.analysis.ANALYSIS_FAILURES`, a :class:`~pinflex.errors.PinflexError` (a loop
+that does not close, a target out of reach, a singular model) or a numerical failure of the
+solvers. Any other exception is a bug: it stops the map."""
 
 
 def stiffness_unit(entry: str) -> str:
@@ -142,16 +142,32 @@ class Evaluator:
 
     def __call__(self, flat: int) -> Outcome:
         """Analyse the pose at a flat index; failures (:data:`POSE_FAILURES`) are returned."""
-        job = self.job
         try:
             pose = self.pose(flat)
             res = self._analyzer.modes(pose)
         except POSE_FAILURES as exc:  # a failed pose must not stop the map; a bug must
-            if not isinstance(exc, PinflexError) and not self._warned:
-                self._warned = True
-                log.warning("pose %d failed in the solver with %s: %s", flat,
-                            type(exc).__name__, exc, exc_info=log.isEnabledFor(logging.DEBUG))
-            return Outcome(flat, None, None, -1, math.nan, _reason(exc))
+            return self._failed(flat, exc)
+        return self._outcome(flat, res)
+
+    def chunk(self, flats: Sequence[int]) -> list[Outcome]:
+        """The outcomes of several poses, analysed together (:meth:`Analyzer.modes_many`).
+
+        The same outcome for each pose as :meth:`__call__` gives, faster: their assemblies
+        are made at once.
+        """
+        got = self._analyzer.modes_many([self.pose(f) for f in flats], errors="return")
+        return [self._failed(f, r) if isinstance(r, Exception) else self._outcome(f, r)
+                for f, r in zip(flats, got, strict=True)]
+
+    def _failed(self, flat: int, exc: Exception) -> Outcome:
+        if not isinstance(exc, PinflexError) and not self._warned:
+            self._warned = True
+            log.warning("pose %d failed in the solver with %s: %s", flat,
+                        type(exc).__name__, exc, exc_info=log.isEnabledFor(logging.DEBUG))
+        return Outcome(flat, None, None, -1, math.nan, _reason(exc))
+
+    def _outcome(self, flat: int, res: ModalResult) -> Outcome:
+        job = self.job
         f = np.full(job.n, np.nan)
         m = min(job.n, res.frequencies_hz.size)
         f[:m] = res.frequencies_hz[:m]

@@ -10,9 +10,12 @@ product of the axis values (C order: the last axis varies fastest) and returns a
   sorted (``frequencies_hz``) and the followed (``tracked_hz``) frequencies are kept.
 - Poses that fail (a loop that does not close, a singular model) are recorded with the
   reason; the others are still analysed.
-- With ``out=FILE.csv`` (or ``.npz``) results are written as they are computed; a rerun with
-  the same arguments skips the poses already in the file (the file's header carries a hash
-  of the arguments; a file written with other arguments is refused).
+- Poses are analysed in chunks (:meth:`pinflex.Analyzer.modes_many`: their assemblies made
+  together, each pose's answer what :func:`pinflex.modes` gives it).
+- With ``out=FILE.csv`` (or ``.npz``) results are written as they are computed, chunk by
+  chunk (an interruption loses at most the chunk being analysed); a rerun with the same
+  arguments skips the poses already in the file (the file's header carries a hash of the
+  arguments; a file written with other arguments is refused).
 - ``processes > 1`` runs chunks of poses in worker processes (forked on Linux);
   ``scheduler="local"`` or ``"tcp://host:8786"`` on Dask (``pip install "dask[distributed]"``).
 

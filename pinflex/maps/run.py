@@ -27,6 +27,9 @@ log = logging.getLogger(__name__)
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 """Protocols of a Dask scheduler address (``tcp://host:8786``)."""
 
+INPROCESS_CHUNK = 32
+"""Poses of an in-process map analysed together (:meth:`Evaluator.chunk`)."""
+
 # worker side: one Evaluator per process and job
 _WORKERS: dict[str, Evaluator] = {}
 
@@ -38,7 +41,7 @@ def _worker_init(job: Job) -> None:
 
 def _evaluate(ev: Evaluator, chunk: Sequence[int]) -> list[Outcome]:
     with one_blas_thread():  # once a chunk (each pose's analysis then finds it set)
-        return [ev(i) for i in chunk]
+        return ev.chunk(chunk)
 
 
 def _pool_chunk(chunk: Sequence[int]) -> list[Outcome]:
@@ -61,10 +64,11 @@ def _chunks(todo: Sequence[int], size: int) -> list[list[int]]:
 
 def _run_inprocess(job: Job, todo: Sequence[int], ev: Evaluator | None) -> Iterator[Outcome]:
     ev = ev or Evaluator(job)
-    # BLAS held to one thread for the whole map, not set and reset at each pose (8 us)
+    # BLAS held to one thread for the whole map, not set and reset at each pose (8 us);
+    # poses analysed INPROCESS_CHUNK at a time (assembled together)
     with one_blas_thread():
-        for i in todo:
-            yield ev(i)
+        for chunk in _chunks(todo, INPROCESS_CHUNK):
+            yield from ev.chunk(chunk)
 
 
 @contextlib.contextmanager

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from pinflex.core.assembly.layout import Layout
 from pinflex.core.assembly.links import BeamMatrices, grouped_beam_matrices
 from pinflex.core.assembly.plan import FORMULATIONS, AssemblyPlan, cached_plan, check_formulation
+from pinflex.core.assembly.points import PoseArrays
 from pinflex.core.assembly.raw import raw_matrices
 from pinflex.core.assembly.tree import TreeBuilder
 from pinflex.core.elimination import Elimination, eliminate
@@ -190,11 +191,30 @@ def assemble(s: Structure, formulation: str = "exact", plan: AssemblyPlan | None
         M = (Tt @ M_raw @ T).tocsr()
         K = ((K + K.T) * 0.5).tocsr()
         M = ((M + M.T) * 0.5).tocsr()
-    mech_q, mech_theta = plan.mechanisms.motions(closures, pose, builder.z_scale, elim)
+    return finish(s, formulation, plan, pose, closures, builder, elim, mats, K, M, T, length,
+                  K_raw, M_raw)
+
+
+def finish(s: Structure, formulation: str, plan: AssemblyPlan, pose: PoseArrays,
+           closures: FloatArray, builder: TreeBuilder, elim: Elimination,
+           mats: dict[str, BeamMatrices], K: FloatArray | sp.csr_matrix,
+           M: FloatArray | sp.csr_matrix, T: FloatArray | sp.csr_matrix, length: float,
+           K_raw: sp.csr_matrix | None = None, M_raw: sp.csr_matrix | None = None,
+           rigid: bool = False) -> Assembly:
+    """The :class:`Assembly` of assembled numbers, with the pose's rank test (mechanisms).
+
+    Shared by :func:`assemble` and :func:`pinflex.core.assembly.batch.assemble_many`
+    (``rigid``: its rank test already found no mechanism).
+    """
+    if rigid:
+        mech_q = np.zeros((elim.masters.size, 0))
+        mech_theta = np.zeros((plan.mechanisms.free_z.size, 0))
+    else:
+        mech_q, mech_theta = plan.mechanisms.motions(closures, pose, builder.z_scale, elim)
     return Assembly(
         structure=s,
         formulation=formulation,
-        layout=layout,
+        layout=plan.layout,
         K=K,
         M=M,
         T=T,

@@ -207,10 +207,29 @@ def grouped_beam_matrices(
             stacks.append(None)
             continue
         R = np.stack([beam_axes(b) for b in grp])
-        A = np.stack([L[0] for L in local] + [L[1] for L in local])
-        out = rotate_blocks(A, np.concatenate([R, R]), grp[0].nodes.shape[0])
-        KM = out.reshape(2, len(grp), *out.shape[1:])
+        KM = rotate_group(cast("list[tuple[FloatArray, FloatArray]]", local), R[None],
+                          grp[0].nodes.shape[0])[0]
         stacks.append(KM)
         for n, i in enumerate(idx):
             mats[beams[i].name] = BeamMatrices(KM[0, n], KM[1, n])
     return {b.name: mats[b.name] for b in beams}, stacks
+
+
+def rotate_group(local: Sequence[tuple[FloatArray, FloatArray]], R: FloatArray, n_nodes: int
+                 ) -> FloatArray:
+    """The world stiffnesses and masses of a rotation group of links at ``P`` poses.
+
+    Args:
+        local: each link's dense (K, M) in its local axes (the same at every pose).
+        R: (P, B, 3, 3) each link's axes (:func:`beam_axes`) at each pose.
+        n_nodes: the links' node count.
+
+    Returns:
+        (P, 2, B, n, n): per pose, the stiffnesses then the masses, as
+        :func:`rotate_blocks` gives them.
+    """
+    A = np.stack([L[0] for L in local] + [L[1] for L in local])  # (2 B, n, n)
+    n, B = R.shape[0], R.shape[1]
+    AA = np.broadcast_to(A, (n, *A.shape)).reshape(n * 2 * B, *A.shape[1:])
+    out = rotate_blocks(AA, np.concatenate([R, R], axis=1).reshape(n * 2 * B, 3, 3), n_nodes)
+    return out.reshape(n, 2, B, *A.shape[1:])

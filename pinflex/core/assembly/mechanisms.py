@@ -23,6 +23,7 @@ from pinflex.core.assembly.points import PointTable, PoseArrays
 from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.elimination import Elimination, null_space
 from pinflex.core.joints import offset_columns, offsets
+from pinflex.core.rank import rank as numerical_rank
 from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
@@ -52,12 +53,15 @@ class RigidRows:
 
     def fill(self, pose: PoseArrays, n_t: int) -> FloatArray:
         """(rows.size, n_t) these rows of ``S`` at the pose."""
-        S = np.zeros((self.rows.size, n_t))
-        S[self.unit_at, self.unit_t] = 1.0
+        return self.fill_many(pose.points[None], pose.axes[None], n_t)[0]
+
+    def fill_many(self, points: FloatArray, axes: FloatArray, n_t: int) -> FloatArray:
+        """(P, rows.size, n_t) :meth:`fill` at ``P`` poses (points (P, n, 3), axes (P, 6, n))."""
+        S = np.zeros((points.shape[0], self.rows.size, n_t))
+        S[:, self.unit_at, self.unit_t] = 1.0
         if self.t.size:
-            P = pose.points
-            d = offsets(P[self.node_pt], P[self.joint_pt])
-            S[self.node_at, self.t] = offset_columns(pose.axes[:, self.h], d)
+            d = offsets(points[:, self.node_pt], points[:, self.joint_pt])
+            S[:, self.node_at, self.t] = offset_columns(axes[:, :, self.h], d)
         return S
 
 
@@ -129,6 +133,51 @@ class MechanismProgram:
         return MechanismProgram(frozen(free_z), tuple(free_coords),
                                 rows_over([int(z) for z in support]),
                                 rows_over(list(range(prog.n_z))))
+
+    def rigid(self, closure_rows: FloatArray, points: FloatArray, axes: FloatArray,
+              z_scale: FloatArray) -> NDArray[np.bool_]:
+        """(P,) True where the rank test of :meth:`motions` finds no mechanism, at ``P`` poses.
+
+        The same test, its cheap case made for all poses at once: as many independent
+        closure equations as free joint coordinates, by their singular values. False where
+        that case does not decide (fewer equations than coordinates, empty rows that are not
+        those of the other poses): :meth:`motions` then tells.
+
+        Args:
+            closure_rows: (P, n_closure_rows, n_z) the closure equations.
+            points: (P, n_points, 3) the poses' points [m].
+            axes: (P, 6, n_theta) their joint axes.
+            z_scale: (P, n_z) the size of each tree coordinate.
+        """
+        n_p, m = closure_rows.shape[0], closure_rows.shape[1]
+        n_t = self.free_z.size
+        if n_t == 0:
+            return np.ones(n_p, dtype=bool)
+        if m < n_t:
+            return np.zeros(n_p, dtype=bool)
+        C = closure_rows[:, :, self.closure.rows] @ self.closure.fill_many(points, axes, n_t)
+        if not np.all(np.isfinite(C)):
+            return np.zeros(n_p, dtype=bool)  # motions() raises the error, naming it
+        # rank.scaled_rows, pose by pose, with the same numbers
+        Cs = C * z_scale[:, None, self.free_z]
+        mag = np.abs(Cs)
+        big = mag.max(axis=(1, 2))
+        Cs[mag <= 1e-13 * big[:, None, None]] = 0.0
+        norms = np.sqrt(np.add.reduce(Cs * Cs, axis=2))
+        # the rows scaled_rows keeps (a planar robot's out-of-plane rows are empty at
+        # every pose: the same rows dropped at each)
+        keep = norms > 1e-10 * big[:, None]
+        rows = np.flatnonzero(keep[0])
+        full = (keep == keep[0]).all(axis=1)
+        if rows.size < n_t or not full.any():
+            return np.zeros(n_p, dtype=bool)
+        at = np.flatnonzero(full)
+        sel = np.ix_(at, rows)
+        values = np.linalg.svd(Cs[sel] / norms[sel][..., None], compute_uv=False)
+        for k, v in zip(at, values, strict=True):
+            full[k] = numerical_rank(v.astype(np.float64, copy=False),
+                                     what="mechanism rank test") == n_t
+        return full
 
     def motions(self, closure_rows: FloatArray, pose: PoseArrays, z_scale: FloatArray,
                 elim: Elimination) -> tuple[FloatArray, FloatArray]:

@@ -147,6 +147,23 @@ class Projection:
             stiffness: (n_theta,) the joint stiffnesses (stacked).
             elim: the elimination of the closure (and condensation) equations.
         """
+        K, M = self.generalised_of([s], tree.V[None], [st[None] for st in stacks],
+                                   stiffness[None], elim, elim.X[None])
+        return K[0], M[0]
+
+    def generalised_of(self, ss: list[Structure], V: FloatArray, stacks: list[FloatArray],
+                       stiffness: FloatArray, elim: Elimination, X: FloatArray
+                       ) -> tuple[FloatArray, FloatArray]:
+        """(P, n_q, n_q) :meth:`generalised` at ``P`` poses of one partition, the same numbers.
+
+        Args:
+            ss: the structures, one per pose.
+            V: (P, 6, n_v) their tree blocks.
+            stacks: per rotation group, (P, 2, B, n, n) world stiffnesses and masses.
+            stiffness: (P, n_theta) the joint stiffnesses.
+            elim: an elimination of the partition (its masters and slaves).
+            X: (P, r, n_q) each pose's ``z[slaves] = X q``.
+        """
         key = elim.slaves.tobytes()
         kept = self._places.get(key)
         if kept is None:
@@ -154,29 +171,31 @@ class Projection:
                 self._places.clear()
             kept = self._places[key] = self._placement(elim)
         at, dump = kept
-        V = tree.V
-        val: list[FloatArray] = [stiffness[self.spring_at]]
+        n = V.shape[0]
+        val: list[FloatArray] = [stiffness[:, self.spring_at]]
         for g in self.beams:
-            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, g.stack[1]]
+            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, :, g.stack[1]]
             nb, ke = g.cols.shape
-            A = V[:, g.cols.ravel()].reshape(6, nb, ke).transpose(1, 0, 2)
+            A = V[:, :, g.cols.ravel()].reshape(n, 6, nb, ke).transpose(0, 2, 1, 3)[:, None]
             KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
-            top = A.transpose(0, 2, 1) @ KT[..., g.entry, :]
+            top = A.swapaxes(-1, -2) @ KT[..., g.entry, :]
             blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
             blk = 0.5 * (blk + blk.swapaxes(-1, -2))
-            val += [blk[0].ravel(), blk[1].ravel()]
+            val += [blk[:, 0].reshape(n, -1), blk[:, 1].reshape(n, -1)]
         for rg in self.rigid:
             nb, k = rg.cols.shape
-            A = V[:, rg.cols.ravel()].reshape(6, nb, k).transpose(1, 0, 2)
-            Mb = _rigid_masses(s, rg.index)
-            blk = A.transpose(0, 2, 1) @ Mb @ A
-            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).ravel())
+            A = V[:, :, rg.cols.ravel()].reshape(n, 6, nb, k).transpose(0, 2, 1, 3)
+            blk = A.swapaxes(-1, -2) @ _rigid_masses(ss, rg.index) @ A
+            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).reshape(n, -1))
         n_q, r = elim.masters.size, elim.slaves.size
-        buf: FloatArray = np.bincount(at, np.concatenate(val),
-                                      minlength=dump + 1).astype(float, copy=False)
-        KM = buf[: 2 * n_q * n_q].reshape(2, n_q, n_q)
-        _correct(KM, buf[2 * n_q * n_q : dump].reshape(2, r, self.n_z), elim.X)
-        return KM[0], KM[1]
+        size = dump + 1
+        places = at if n == 1 else (at[None, :] + size * np.arange(n)[:, None]).ravel()
+        buf: FloatArray = np.bincount(places, np.concatenate(val, axis=1).ravel(),
+                                      minlength=n * size).astype(float, copy=False)
+        buf = buf.reshape(n, size)
+        KM = buf[:, : 2 * n_q * n_q].reshape(n, 2, n_q, n_q)
+        _correct(KM, buf[:, 2 * n_q * n_q : dump].reshape(n, 2, r, self.n_z), X)
+        return KM[:, 0], KM[:, 1]
 
     def _placement(self, elim: Elimination) -> tuple[IntArray, int]:
         """Where each value of :meth:`generalised` goes in its buffer, for this partition.
@@ -220,30 +239,31 @@ class Projection:
 
 
 def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
-    """``K <- P^T A P`` in place, for ``K`` and ``M`` at once.
+    """``K <- P^T A P`` in place, for ``K`` and ``M`` at once, at every pose.
 
     From ``K = A[m, m]`` and ``AS = A[s]`` (columns: masters, then slaves), ``A``
-    symmetric. With ``D = A[m, s] X[:, c]`` (``c``: the columns where ``X`` is not zero) and
-    ``G = X_c^T A[s, s] X_c``: rows ``c`` take ``D^T``, and ``D[c] + G`` more on the
-    columns ``c``; the columns ``c`` are then the rows' transpose (exactly symmetric).
+    symmetric. With ``D = A[m, s] X[:, c]`` (``c``: the columns where ``X`` is not zero, at
+    any pose: a pose's zero columns add zeros) and ``G = X_c^T A[s, s] X_c``: rows ``c``
+    take ``D^T``, and ``D[c] + G`` more on the columns ``c``; the columns ``c`` are then the
+    rows' transpose (exactly symmetric).
 
     Args:
-        KM: (2, n_q, n_q) ``K`` and ``M``.
-        AS: (2, r, n_z) their slave rows.
-        X: (r, n_q) ``z[slaves] = X q``.
+        KM: (P, 2, n_q, n_q) ``K`` and ``M``.
+        AS: (P, 2, r, n_z) their slave rows.
+        X: (P, r, n_q) ``z[slaves] = X q``.
     """
-    n_q = KM.shape[1]
-    c = np.flatnonzero(X.any(axis=0)) if X.size else np.zeros(0, dtype=np.int64)
+    n_q = KM.shape[-1]
+    c = np.flatnonzero(X.any(axis=(0, 1))) if X.size else np.zeros(0, dtype=np.int64)
     if not c.size:
         return
-    Xc = X[:, c]
-    Dt = Xc.T @ AS[..., :n_q]  # (2, |c|, n_q)
-    rows = KM[:, c, :] + Dt
-    cc = Dt[..., c].transpose(0, 2, 1) + Xc.T @ (AS[..., n_q:] @ Xc)
+    Xc = X[:, None, :, c]  # (P, 1, r, |c|)
+    Dt = Xc.swapaxes(-1, -2) @ AS[..., :n_q]  # (P, 2, |c|, n_q)
+    rows = KM[:, :, c, :] + Dt
+    cc = Dt[..., c].swapaxes(-1, -2) + Xc.swapaxes(-1, -2) @ (AS[..., n_q:] @ Xc)
     cc = rows[..., c] + cc
-    rows[..., c] = 0.5 * (cc + cc.transpose(0, 2, 1))
-    KM[:, c, :] = rows
-    KM[..., c] = rows.transpose(0, 2, 1)
+    rows[..., c] = 0.5 * (cc + cc.swapaxes(-1, -2))
+    KM[:, :, c, :] = rows
+    KM[..., c] = rows.swapaxes(-1, -2)
 
 
 def _other_z(prog: TreeProgram, b: Beam, e: int) -> IntArray:
@@ -255,29 +275,33 @@ def _other_z(prog: TreeProgram, b: Beam, e: int) -> IntArray:
     return np.array(z, dtype=np.int64)
 
 
-def _rigid_masses(s: Structure, index: tuple[int, ...]) -> FloatArray:
-    """(B, 6, 6) each body's mass at its reference: ``Inertia.at`` of its parts, summed.
+def _rigid_masses(ss: list[Structure], index: tuple[int, ...]) -> FloatArray:
+    """(P, B, 6, 6) each body's mass at its reference, at each pose: its parts' sum.
 
-    The same numbers as :meth:`pinflex.core.inertia.Inertia.at`, all parts at once.
+    The same numbers as :meth:`pinflex.core.inertia.Inertia.at` of each part, summed, all
+    parts of all poses at once (``ss``: the structures, one per pose, of one topology).
     """
-    parts = [(n, p) for n, i in enumerate(index) for p in s.rigid[i].parts]
-    ref = np.array([s.rigid[index[n]].reference for n, _ in parts], dtype=float)
-    d = np.array([p.com for _, p in parts], dtype=float) - ref
-    G = np.zeros((len(parts), 6, 6))  # rigid_offset(d): I, and -skew(d) at the top right
+    parts = [(n, p) for n, i in enumerate(index) for p in ss[0].rigid[i].parts]
+    ref = np.array([s.rigid[index[n]].reference for s in ss for n, _ in parts], dtype=float)
+    com = np.array([p.com for s in ss for i in index for p in s.rigid[i].parts], dtype=float)
+    d = com - ref
+    G = np.zeros((len(d), 6, 6))  # rigid_offset(d): I, and -skew(d) at the top right
     G[:, np.arange(6), np.arange(6)] = 1.0
     G[:, 0, 3] = G[:, 1, 4] = G[:, 2, 5] = -0.0
     G[:, 0, 4], G[:, 0, 5], G[:, 1, 5] = d[:, 2], -d[:, 1], d[:, 0]
     G[:, 1, 3], G[:, 2, 3], G[:, 2, 4] = -d[:, 2], d[:, 1], -d[:, 0]
-    D = np.zeros((len(parts), 6, 6))  # Inertia.dyad
-    D[:, :3, :3] = np.array([p.mass for _, p in parts], dtype=float)[:, None, None] * np.eye(3)
-    D[:, 3:, 3:] = np.array([p.inertia for _, p in parts], dtype=float)
-    Mp = G.transpose(0, 2, 1) @ D @ G
+    D = np.zeros((len(d), 6, 6))  # Inertia.dyad
+    D[:, :3, :3] = np.array([p.mass for s in ss for i in index for p in s.rigid[i].parts],
+                            dtype=float)[:, None, None] * np.eye(3)
+    D[:, 3:, 3:] = np.array([p.inertia for s in ss for i in index for p in s.rigid[i].parts],
+                            dtype=float)
+    Mp = (G.transpose(0, 2, 1) @ D @ G).reshape(len(ss), len(parts), 6, 6)
     if len(parts) == len(index):
         return Mp
-    out = np.zeros((len(index), 6, 6))
+    out = np.zeros((len(ss), len(index), 6, 6))
     first = [True] * len(index)
     for k, (n, _) in enumerate(parts):
-        out[n] = Mp[k] if first[n] else out[n] + Mp[k]
+        out[:, n] = Mp[:, k] if first[n] else out[:, n] + Mp[:, k]
         first[n] = False
     return out
 

@@ -49,8 +49,90 @@ class Tree:
     z_joint: IntArray
 
 
+def tree_blocks(prog: TreeProgram, points: FloatArray, axes: FloatArray) -> FloatArray:
+    """Every body's block of rows at each of ``P`` poses (see :class:`TreeBuilder`).
+
+    Args:
+        prog: the tree program.
+        points: (P, n_points, 3) each pose's gathered points [m].
+        axes: (P, 6, n_theta) each pose's joint axes.
+
+    Returns:
+        (P, 6, n_v) ``V`` of each pose: the numbers of a pose alone.
+    """
+    n = points.shape[0]
+    V = np.broadcast_to(prog.v_init, (n, *prog.v_init.shape)).copy()
+    for lv in prog.levels:
+        D = offsets(points[:, lv.d[0]], points[:, lv.d[1]]).reshape(n, 3, -1, 3)  # d1, d2, d3
+        U = np.empty((n, 6, lv.dst.size))
+        if lv.src.size:
+            W = offset_columns(V[:, :, lv.src], D[:, 0][:, lv.port_j])
+            U[:, :, lv.port_at] = offset_columns(W, D[:, 1][:, lv.port_j])
+        U[:, :, lv.theta_at] = axes[:, :, lv.theta_h]
+        V[:, :, lv.dst] = offset_columns(U, D[:, 2][:, lv.seg_j])
+    return V
+
+
+def z_scales(prog: TreeProgram, axes: FloatArray, length: FloatArray) -> FloatArray:
+    """(P, n_z) each tree coordinate's size at ``P`` poses: 1, or the robot's length for an angle.
+
+    Args:
+        prog: the tree program.
+        axes: (P, 6, n_theta) each pose's joint axes.
+        length: (P,) the robot's length at each pose [m].
+    """
+    n = axes.shape[0]
+    z_scale = np.ones((n, prog.n_z))
+    z_scale[:, prog.node_rot] = length[:, None]
+    rot = np.einsum("pij,pij->pj", axes[:, 3:], axes[:, 3:]) > 0.25  # a rotation's column
+    at, col = np.nonzero(rot)
+    z_scale[at, prog.theta_z[col]] = length[at]
+    return z_scale
+
+
+def dense_maps(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination,
+               X: FloatArray) -> FloatArray:
+    """(P, n_raw, n_q) :meth:`TreeBuilder.dense_map` at ``P`` poses of one partition.
+
+    Args:
+        prog: the tree program.
+        n_raw: number of raw coordinates.
+        V: (P, 6, n_v) each pose's blocks (:func:`tree_blocks`).
+        elim: an elimination of the partition (its masters and slaves).
+        X: (P, r, n_q) each pose's ``z[slaves] = X q``.
+    """
+    m, sl = elim.masters, elim.slaves
+    n, n_q = V.shape[0], m.size
+    pos = np.full(prog.n_z, -1, dtype=np.int64)
+    pos[m] = np.arange(n_q)
+    T = np.zeros((n, n_raw, n_q))
+    T[:, prog.z_raw[m], np.arange(n_q)] = 1.0
+    vals = V[:, :, prog.blk_v]
+    q = pos[prog.blk_z]
+    master = q >= 0
+    T[:, prog.blk_rows[master], q[master]] = vals[:, master]
+    if sl.size:
+        pos[sl] = np.arange(sl.size)
+        slave = ~master
+        rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
+        cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
+        data = np.concatenate([np.ones((n, sl.size)), vals[:, slave]], axis=1)
+        hit = np.unique(rows)
+        S = np.zeros((n, hit.size, sl.size))
+        S[:, np.searchsorted(hit, rows), cols] = data
+        if hit.size == n_raw:
+            T += S @ X
+        else:
+            T[:, hit] += S @ X
+    return T
+
+
 class TreeBuilder:
     """The tree map of a structure at its pose: every body's rows, compact (see module).
+
+    Made from a pose (``TreeBuilder(s, layout, prog, pose, length)``) or from the arrays
+    :func:`tree_blocks` and :func:`z_scales` computed for many poses at once
+    (:meth:`of_arrays`).
 
     Attributes:
         V: (6, n_v) every body's block of rows (columns as the program says).
@@ -59,6 +141,20 @@ class TreeBuilder:
 
     def __init__(self, s: Structure, layout: Layout, prog: TreeProgram, pose: PoseArrays,
                  length: float) -> None:
+        axes = pose.axes[None]
+        self._bind(s, layout, prog, tree_blocks(prog, pose.points[None], axes)[0],
+                   z_scales(prog, axes, np.array([length]))[0])
+
+    @classmethod
+    def of_arrays(cls, s: Structure, layout: Layout, prog: TreeProgram, V: FloatArray,
+                  z_scale: FloatArray) -> TreeBuilder:
+        """The builder of ``s`` with its ``V`` (6, n_v) and ``z_scale`` (n_z,) already computed."""
+        self = cls.__new__(cls)
+        self._bind(s, layout, prog, V, z_scale)
+        return self
+
+    def _bind(self, s: Structure, layout: Layout, prog: TreeProgram, V: FloatArray,
+              z_scale: FloatArray) -> None:
         self.s = s
         self.layout = layout
         self.prog = prog
@@ -71,22 +167,7 @@ class TreeBuilder:
         self.internal_z = prog.internal_z
         self.theta_z = prog.theta_of
         self.entry_node = prog.entry_node
-        z_scale = np.ones(prog.n_z)
-        z_scale[prog.node_rot] = length
-        H = pose.axes
-        rot = np.einsum("ij,ij->j", H[3:], H[3:]) > 0.25
-        z_scale[prog.theta_z[rot]] = length
         self.z_scale = z_scale
-        P = pose.points
-        V = prog.v_init.copy()
-        for lv in prog.levels:
-            D = offsets(P[lv.d[0]], P[lv.d[1]]).reshape(3, -1, 3)  # d1, d2, d3 per joint
-            U = np.empty((6, lv.dst.size))
-            if lv.src.size:
-                W = offset_columns(V[:, lv.src], D[0][lv.port_j])
-                U[:, lv.port_at] = offset_columns(W, D[1][lv.port_j])
-            U[:, lv.theta_at] = H[:, lv.theta_h]
-            V[:, lv.dst] = offset_columns(U, D[2][lv.seg_j])
         self.V = V
 
     def block_rows(self, body: str) -> FloatArray:
@@ -135,33 +216,10 @@ class TreeBuilder:
         """(n_raw, n_q) ``elim.apply(self.dense_tree())``, the same numbers.
 
         Without the (n_raw, n_z) tree map: each entry goes to its master's column, and the
-        rows that involve a slave take ``S X`` (``S``: their slave columns), as there.
+        rows that involve a slave take ``S X`` (``S``: their slave columns), as there
+        (:func:`dense_maps`, for one pose).
         """
-        p = self.prog
-        m, sl = elim.masters, elim.slaves
-        n_q = m.size
-        pos = np.full(self.n_z, -1, dtype=np.int64)
-        pos[m] = np.arange(n_q)
-        T = np.zeros((self.layout.n_raw, n_q))
-        T[self.z_raw[m], np.arange(n_q)] = 1.0
-        vals = self.V[:, p.blk_v]
-        q = pos[p.blk_z]
-        master = q >= 0
-        T[p.blk_rows[master], q[master]] = vals[master]
-        if sl.size:
-            pos[sl] = np.arange(sl.size)
-            slave = ~master & (vals != 0.0)
-            rows = np.concatenate([self.z_raw[sl], p.blk_rows[slave]])
-            cols = np.concatenate([np.arange(sl.size), pos[p.blk_z[slave]]])
-            data = np.concatenate([np.ones(sl.size), vals[slave]])
-            hit = np.unique(rows)
-            S = np.zeros((hit.size, sl.size))
-            S[np.searchsorted(hit, rows), cols] = data
-            if hit.size == T.shape[0]:
-                T += S @ elim.X
-            else:
-                T[hit] += S @ elim.X
-        return T
+        return dense_maps(self.prog, self.layout.n_raw, self.V[None], elim, elim.X[None])[0]
 
     def dense_tree(self) -> FloatArray:
         """(n_raw, n_z) the tree map as a dense array (for small models)."""

@@ -1,0 +1,113 @@
+"""Many poses at once: ``assemble_many`` and ``Analyzer.modes_many`` give each pose's answer.
+
+The batched path does the dense assembly's arithmetic for all poses of one plan together
+(:mod:`pinflex.core.assembly.batch`); what a pose gives must not change, bit for bit, and
+must not depend on the poses beside it. The reference of every test here is the pose-by-pose
+path (``assemble``, ``pinflex.modes``), itself checked against OpenSees and closed forms
+elsewhere (tests/test_opensees.py, tests/test_trust.py).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex.analysis import reduction_sizing
+from pinflex.core.assembly import assemble
+from pinflex.core.assembly.batch import assemble_many
+from pinflex.core.autoreduce import sized_trial
+from pinflex.errors import ClosureError, ConfigError
+from pinflex.options import make_options
+from pinflex.robot.pose import pose_values, solve_pose
+from pinflex.robot.structure import structure_at
+
+ROBOTS = ("fivebar", "stewart", "2prrr", "3t1r", "ur5flex")
+
+
+def _poses(robot: pinflex.Robot, k: int = 4) -> list[dict[str, float]]:
+    """``k`` poses about the default one: each actuated joint moved a little, differently."""
+    base = pose_values(robot, None)[1]
+    return [{j: base.get(j, 0.0) + 0.01 * ((i + 2 * n) % 3 - 1)
+             for n, j in enumerate(robot.actuated)} for i in range(k)]
+
+
+def _structures(robot: pinflex.Robot, opts: Any, n: int = 6) -> list[Any]:
+    ss = [structure_at(robot, solve_pose(robot, p).q, opts) for p in _poses(robot)]
+    if opts.reduction == "auto":
+        sizing = reduction_sizing(robot, n, opts)
+        if sizing:  # what solve_structures assembles: each pose's sized trial
+            ss = [sized_trial(s, sizing)[0] for s in ss]
+    return ss
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("options", [{}, {"reduce": False}, {"reduce": 2},
+                                     {"formulation": "condensed"}])
+def test_assemble_many_is_assemble_bit_for_bit(name: str, options: dict[str, Any]) -> None:
+    robot = pinflex.load(name)
+    opts = make_options(None, **options)
+    ss = _structures(robot, opts)
+    together = assemble_many(ss, opts.formulation, robot.cache)
+    assert len(together) == len(ss)
+    for s, b in zip(ss, together, strict=True):
+        a = assemble(s, opts.formulation, plans=robot.cache)
+        assert b.structure is s
+        for what in ("K", "M", "T", "mechanisms", "mechanism_theta"):
+            x, y = np.asarray(getattr(a, what).todense() if hasattr(getattr(a, what), "todense")
+                              else getattr(a, what)), getattr(b, what)
+            y = np.asarray(y.todense() if hasattr(y, "todense") else y)
+            np.testing.assert_array_equal(x, y, err_msg=f"{name} {options}: {what}")
+        np.testing.assert_array_equal(a.builder.V, b.builder.V)
+        np.testing.assert_array_equal(a.q_scale, b.q_scale)
+        assert a.closure_rank == b.closure_rank and a.length == b.length
+        for link, m in a.beam_mats.items():
+            np.testing.assert_array_equal(np.asarray(m.K), np.asarray(b.beam_mats[link].K))
+            np.testing.assert_array_equal(np.asarray(m.M), np.asarray(b.beam_mats[link].M))
+
+
+def test_assemble_many_does_not_depend_on_the_poses_beside() -> None:
+    robot = pinflex.load("stewart")
+    opts = make_options(None, reduce=False)
+    ss = _structures(robot, opts)
+    alone = assemble_many(ss[2:3], "exact", robot.cache)[0]
+    among = assemble_many(ss, "exact", robot.cache)[2]
+    np.testing.assert_array_equal(alone.K, among.K)
+    np.testing.assert_array_equal(alone.M, among.M)
+
+
+@pytest.mark.parametrize("name, options", [
+    ("fivebar", {}), ("stewart", {}), ("2prrr", {}), ("3t1r", {"reduce": False}),
+    ("fivebar", {"formulation": "condensed"}),
+])
+def test_modes_many_is_modes(name: str, options: dict[str, Any]) -> None:
+    robot = pinflex.load(name)
+    poses = _poses(robot)
+    an = pinflex.Analyzer(robot, n=6, options=make_options(None, **options))
+    got = an.modes_many(poses)
+    for p, res in zip(poses, got, strict=True):
+        ref = pinflex.modes(robot, p, n=6, **options)
+        assert isinstance(res, pinflex.ModalResult)
+        np.testing.assert_array_equal(res.frequencies_hz, ref.frequencies_hz)
+        np.testing.assert_array_equal(res.error_estimate, ref.error_estimate)
+        np.testing.assert_array_equal(res.shapes, ref.shapes)
+        np.testing.assert_array_equal(res.q, ref.q)
+        assert res.n_mechanisms == ref.n_mechanisms
+
+
+def test_modes_many_failed_poses() -> None:
+    robot = pinflex.load("stewart")
+    an = pinflex.Analyzer(robot, n=4)
+    far = {"mot_1": 1.0}  # a leg 1 m longer: its loop does not close
+    with pytest.raises(ClosureError, match="does not close"):
+        an.modes_many([{}, far])
+    got = an.modes_many([{}, far, {"mot_1": 0.01}], errors="return")
+    assert isinstance(got[1], ClosureError)
+    assert isinstance(got[0], pinflex.ModalResult) and isinstance(got[2], pinflex.ModalResult)
+    np.testing.assert_array_equal(got[2].frequencies_hz,
+                                  pinflex.modes(robot, {"mot_1": 0.01}, n=4).frequencies_hz)
+    with pytest.raises(ConfigError, match="errors = 'skip' is unknown; valid: raise, return"):
+        an.modes_many([{}], errors="skip")
+    assert an.modes_many([]) == []
