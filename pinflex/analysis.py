@@ -19,6 +19,8 @@ from pinflex.core.assembly import Assembly, assemble, dense
 from pinflex.core.assembly.batch import assemble_many
 from pinflex.core.autoreduce import (
     error_estimates,
+    error_estimates_many,
+    family_key,
     link_sizing,
     sized_trial,
     solve_auto,
@@ -154,15 +156,21 @@ def solve_structures(ss: Sequence[Structure], n: int, opts: Options,
                 for a in assemble_many(ss, opts.formulation, plan_cache)]
     sizing = cast("Mapping[str, int]", sizing)
     trials = [sized_trial(s, sizing) for s in ss]
-    out = []
-    for s, (_, ks), a in zip(ss, trials, assemble_many([t[0] for t in trials],
-                                                      opts.formulation, plan_cache),
-                             strict=True):
-        eig = _eigen(_checked(a), n, np.arange(a.n))
-        est = error_estimates(a, eig.omega2, eig.shapes)
-        out.append((a, eig, est) if trial_holds(s, eig, est, ks, opts.tolerance)
-                   else solve_structure(s, n, opts, sizing, plan_cache))
-    return out
+    asms = assemble_many([t[0] for t in trials], opts.formulation, plan_cache)
+    eigs = [_eigen(_checked(a), n, np.arange(a.n)) for a in asms]
+    # the bounds of poses of one layout, families and mode count at once (the same numbers)
+    alike: dict[tuple[Any, ...], list[int]] = {}
+    for k, (a, e) in enumerate(zip(asms, eigs, strict=True)):
+        alike.setdefault((id(a.layout), family_key(a.structure), e.shapes.shape), []).append(k)
+    est: list[FloatArray] = [np.zeros(0)] * len(ss)
+    for at in alike.values():
+        got = error_estimates_many([asms[k] for k in at], np.array([eigs[k].omega2 for k in at]),
+                                   [eigs[k].shapes for k in at])
+        for k, e in zip(at, got, strict=True):
+            est[k] = e
+    return [(a, e, b) if trial_holds(s, e, b, ks, opts.tolerance)
+            else solve_structure(s, n, opts, sizing, plan_cache)
+            for s, (_, ks), a, e, b in zip(ss, trials, asms, eigs, est, strict=True)]
 
 
 def _checked(a: Assembly) -> Assembly:

@@ -96,24 +96,55 @@ def _boundary_motions(a: Assembly, shapes: FloatArray
         The links, and their motions: one (L, nb, n) array when they have as many
         attachment nodes, else a list of (nb_i, n).
     """
-    n = shapes.shape[1]
-    links = [b for b in a.structure.beams if b.reduction is not None]
+    return _motions_many([a], [shapes])
+
+
+def _motions_many(asms: list[Assembly], shapes: list[FloatArray]
+                  ) -> tuple[list[Beam], FloatArray | list[FloatArray]]:
+    """:func:`_boundary_motions` of poses of one layout, poses as more columns.
+
+    Each link's columns are pose after pose, each its ``n`` modes: (L, nb, P n), or a list
+    of (nb_i, P n).
+    """
+    a = asms[0]
+    n = shapes[0].shape[1]
+    at = [i for i, b in enumerate(a.structure.beams) if b.reduction is not None]
+    links = [a.structure.beams[i] for i in at]
     if not links:
         return [], []
     nbs = [n_boundary(b) for b in links]
     offsets = a.layout.beam_offset
     starts = np.array([offsets[b.name] for b in links])
-    R = np.array([b.axes if b.axes is not None else np.eye(3) for b in links])
+    R = np.array([[_axes(x.structure.beams[i]) for i in at] for x in asms])  # (P, L, 3, 3)
     nb = nbs[0]
     if nbs.count(nb) == len(nbs):  # links with as many attachment nodes: one block
-        ub = (a.T[(starts[:, None] + np.arange(nb)).ravel()] @ shapes).reshape(
-            len(links), nb // 3, 3, n)  # world axes, one product
-        return links, np.matmul(R[:, None], ub).reshape(len(links), nb, n)
+        rows = (starts[:, None] + np.arange(nb)).ravel()
+        ub = np.array([x.T[rows] @ v for x, v in zip(asms, shapes, strict=True)]).reshape(
+            len(asms), len(links), nb // 3, 3, n)  # world axes, one product per pose
+        ul = np.matmul(R[:, :, None], ub).reshape(len(asms), len(links), nb, n)
+        return links, np.ascontiguousarray(ul.transpose(1, 2, 0, 3)).reshape(
+            len(links), nb, -1)
     rows = np.concatenate([np.arange(o, o + k) for o, k in zip(starts, nbs, strict=True)])
-    ub = np.asarray(a.T[rows] @ shapes).reshape(-1, 3, n)
-    flat = np.matmul(np.repeat(R, [k // 3 for k in nbs], axis=0), ub).reshape(-1, n)
+    ub = np.array([np.asarray(x.T[rows] @ v) for x, v in zip(asms, shapes, strict=True)]
+                  ).reshape(len(asms), -1, 3, n)
+    flat = np.matmul(np.repeat(R, [k // 3 for k in nbs], axis=1), ub).reshape(len(asms), -1, n)
     ends = np.cumsum(nbs)
-    return links, [flat[e - k : e] for k, e in zip(nbs, ends, strict=True)]
+    return links, [np.ascontiguousarray(flat[:, e - k : e].transpose(1, 0, 2)).reshape(k, -1)
+                   for k, e in zip(nbs, ends, strict=True)]
+
+
+def _axes(b: Beam) -> FloatArray:
+    return b.axes if b.axes is not None else np.eye(3)
+
+
+def family_key(s: Structure) -> tuple[tuple[int, int, int, int], ...]:
+    """What :func:`error_estimates_many` needs equal for poses bounded together.
+
+    Per reduced link, the identity of its family's arrays and the modes it keeps: poses of
+    one robot sized alike share them.
+    """
+    return tuple((id(r.G), id(r.C if r.C.base is None else r.C.base), r.omega2.size,
+                  id(r.V)) for b in s.beams if (r := b.reduction) is not None)
 
 
 def _forms(red: LinkReduction, U: FloatArray, L: int, k: int,
@@ -175,14 +206,39 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         (n,) bounds on ``(f - f_full) / f_full``, at least :data:`ROUNDOFF`; 0 for a
         structure with no reduced link.
     """
-    n = omega2.size
-    theta = np.maximum(omega2, 0.0)
-    lin = np.zeros(n)  # sum of u^T E u: the rigorous (linear) residual bound
-    quad = np.zeros(n)  # the same, each link's term divided by its spectral gap
+    return _estimates([a], omega2[None], [shapes], kept, terms)[0]
+
+
+def error_estimates_many(asms: list[Assembly], omega2: FloatArray, shapes: list[FloatArray]
+                         ) -> FloatArray:
+    """:func:`error_estimates` of poses of one layout at once, the same numbers.
+
+    Each column of the bound's forms is one (link, pose, mode): the poses are more columns
+    of the same products. The poses' assemblies must have one layout and reduced links of
+    the same families (a map's poses of one assembly plan); each link keeps all its modes.
+
+    Args:
+        asms: the assemblies, one per pose.
+        omega2: (P, n) their eigenvalues [rad^2/s^2].
+        shapes: per pose, (n_q, n) the mass-normalised mode shapes.
+
+    Returns:
+        (P, n) the bounds.
+    """
+    return _estimates(asms, omega2, shapes, None, None)
+
+
+def _estimates(asms: list[Assembly], omega2: FloatArray, shapes: list[FloatArray],
+               kept: dict[str, int] | None,
+               terms: list[tuple[str, LinkReduction, FloatArray]] | None) -> FloatArray:
+    n_p, n = omega2.shape
+    theta = np.maximum(omega2, 0.0).ravel()  # (P n,): pose after pose, each its n modes
+    lin = np.zeros(n_p * n)  # sum of u^T E u: the rigorous (linear) residual bound
+    quad = np.zeros(n_p * n)  # the same, each link's term divided by its spectral gap
     # Links of one family keeping the same modes (equal links of a symmetric robot) are
     # taken together: their family's G and C are the same arrays.
     if terms is None:
-        links, motions = _boundary_motions(a, shapes)
+        links, motions = _motions_many(asms, shapes)
         names = [b.name for b in links]
         reds = [cast(LinkReduction, b.reduction) for b in links]
     else:
@@ -194,9 +250,10 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         k = red.omega2.size if kept is None else kept[name]
         groups.setdefault((id(red.G), k), (red, []))[1].append(i)
     if not groups:
-        return np.zeros(n)
+        return np.zeros((n_p, n))
+    layout = asms[0].layout
     for (_, k), (red, at) in groups.items():
-        if isinstance(motions, np.ndarray):  # (L, nb, n): the group's links side by side
+        if isinstance(motions, np.ndarray):  # (L, nb, P n): the group's links side by side
             sel = motions if len(at) == motions.shape[0] else motions[at]
             U = sel.transpose(1, 0, 2).reshape(motions.shape[1], -1)
         else:
@@ -204,15 +261,16 @@ def error_estimates(a: Assembly, omega2: FloatArray, shapes: FloatArray,
         res = None
         if red.V is not None:  # residual vectors: their amplitudes, link after link
             nb, r = U.shape[0], red.V.shape[1]
-            offs = np.array([a.layout.beam_offset[names[i]] for i in at]) + nb + k
-            Z = np.asarray(a.T[(offs[:, None] + np.arange(r)).ravel()] @ shapes)
-            res = (Z.reshape(len(at), r, n).transpose(1, 0, 2).reshape(r, -1), theta)
+            offs = np.array([layout.beam_offset[names[i]] for i in at]) + nb + k
+            rows = (offs[:, None] + np.arange(r)).ravel()
+            Z = np.array([np.asarray(x.T[rows] @ v) for x, v in zip(asms, shapes, strict=True)])
+            res = (Z.reshape(n_p, len(at), r, n).transpose(2, 1, 0, 3).reshape(r, -1), theta)
         q, cut = _forms(red, U, len(at), k, res)
         qs = q.sum(axis=0)
         lin += qs
         gap = 1.0 - theta / cut
         quad += np.where(gap > 0.0, qs / np.where(gap > 0.0, gap, 1.0), np.inf)
-    return np.maximum(_bound(theta, lin, quad), ROUNDOFF)
+    return np.maximum(_bound(theta, lin, quad), ROUNDOFF).reshape(n_p, n)
 
 
 def _predict(terms: list[tuple[str, LinkReduction, FloatArray]], omega2: FloatArray,
