@@ -16,7 +16,7 @@ import pytest
 
 import pinflex
 from pinflex.analysis import reduction_sizing
-from pinflex.core.assembly import assemble
+from pinflex.core.assembly import assemble, batch
 from pinflex.core.assembly.batch import assemble_many
 from pinflex.core.autoreduce import sized_trial
 from pinflex.errors import ClosureError, ConfigError
@@ -111,3 +111,25 @@ def test_modes_many_failed_poses() -> None:
     with pytest.raises(ConfigError, match="errors = 'skip' is unknown; valid: raise, return"):
         an.modes_many([{}], errors="skip")
     assert an.modes_many([]) == []
+
+
+def test_assemble_many_of_poses_in_two_partitions_and_in_turns(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # The 6-UPS over the benchmark's grid (benchmarks/bench_speed.py): its closure
+    # elimination picks two master-slave partitions (measured), assembled apart; with a
+    # memory bound of one pose, the poses are assembled one at a time: the same numbers.
+    robot = pinflex.load("stewart")
+    opts = make_options(None, reduce=False)
+    grid = np.linspace(-0.02, 0.02, 6)
+    ss = [structure_at(robot, solve_pose(robot, {"mot_1": a, "mot_2": b}).q, opts)
+          for a in grid for b in grid]
+    ref = [assemble(s, "exact", plans=robot.cache) for s in ss]
+    assert len({a.elimination.slaves.tobytes() for a in ref}) == 2
+    together = assemble_many(ss, "exact", robot.cache)
+    monkeypatch.setattr(batch, "BATCH_BYTES", 1)
+    for got in (together, assemble_many(ss, "exact", robot.cache)):
+        for a, b in zip(ref, got, strict=True):
+            np.testing.assert_array_equal(a.K, b.K)
+            np.testing.assert_array_equal(a.M, b.M)
+            np.testing.assert_array_equal(a.T, b.T)
+            np.testing.assert_array_equal(a.elimination.slaves, b.elimination.slaves)

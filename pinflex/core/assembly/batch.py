@@ -70,10 +70,24 @@ def assemble_many(ss: Sequence[Structure], formulation: str = "exact",
         else:
             out[i] = assemble(s, formulation, plans=cache)
     for idx in groups.values():
-        done = _together([ss[i] for i in idx], [found[i] for i in idx], formulation)
-        for i, a in zip(idx, done, strict=True):
-            out[i] = a if a is not None else assemble(ss[i], formulation, plans=cache)
+        step = max(1, BATCH_BYTES // _bytes_per_pose(ss[idx[0]], found[idx[0]][0]))
+        for at in (idx[k : k + step] for k in range(0, len(idx), step)):
+            done = _together([ss[i] for i in at], [found[i] for i in at], formulation)
+            for i, a in zip(at, done, strict=True):
+                out[i] = a if a is not None else assemble(ss[i], formulation, plans=cache)
     return [a for a in out if a is not None]
+
+
+BATCH_BYTES = 64 * 2**20
+"""Most memory the arrays of poses assembled together take [bytes] (more poses are assembled
+in turns): a large model gains nothing from batching, and its poses' dense maps would add up."""
+
+
+def _bytes_per_pose(s: Structure, plan: AssemblyPlan) -> int:
+    """What one pose's arrays take at most: its dense map, K and M, its links' matrices."""
+    n_z = plan.tree.n_z
+    links = sum(b.size * b.size for b in s.beams)
+    return 8 * (plan.layout.n_raw * n_z + 4 * n_z * n_z + 2 * links)
 
 
 def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
