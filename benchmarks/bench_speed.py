@@ -405,6 +405,20 @@ def main() -> None:
               f"from the full mesh {dev:.1e}); OpenSees at equal accuracy ({el_eq} "
               f"elements) {1 / t_eq:7.1f} poses/s -> {rate * t_eq:5.3g}x (on the same mesh "
               f"{1 / t_os:.1f} poses/s)" + target(name, "map", rate))
+        # what a map does with its poses (a chunk at a time, assembled together) against
+        # the same poses one by one, both with one Analyzer (its caches warm), no tracking
+        poses = [dict(zip(grid, v, strict=True)) for v in
+                 zip(*(a.ravel() for a in np.meshgrid(*grid.values(), indexing="ij")),
+                     strict=True)]
+        an6 = pinflex.Analyzer(robot, n=6)
+        an6.modes_many(poses[:32])
+        t_many, t_each = paired(
+            lambda a=an6, ps=poses: [a.modes_many(ps[i : i + 32]) for i in range(0, len(ps), 32)],
+            lambda a=an6, ps=poses: [a.modes(p) for p in ps], rounds)
+        print(f"  the map's poses analysed 32 at a time (Analyzer.modes_many: assembled "
+              f"together) {t_many / len(poses) * 1e3:.2f} ms a pose, one by one "
+              f"(Analyzer.modes) {t_each / len(poses) * 1e3:.2f} ms -> "
+              f"{t_each / t_many:.2f}x")
     shutil.rmtree(tmp, ignore_errors=True)
 
 
