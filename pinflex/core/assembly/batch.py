@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from pinflex.core.assembly.assemble import Assembly, assemble, finish
 from pinflex.core.assembly.links import BeamMatrices, beam_axes, rotate_group
-from pinflex.core.assembly.plan import AssemblyPlan, cached_plan, check_formulation
+from pinflex.core.assembly.plan import AssemblyPlan, cached_plans, check_formulation
 from pinflex.core.assembly.points import PoseArrays
 from pinflex.core.assembly.tree import TreeBuilder, dense_maps, tree_blocks, z_scales
 from pinflex.core.elimination import eliminate
@@ -60,10 +60,8 @@ def assemble_many(ss: Sequence[Structure], formulation: str = "exact",
     cache: MutableMapping[Any, Any] = {} if plans is None else plans
     out: list[Assembly | None] = [None] * len(ss)
     groups: dict[tuple[int, tuple[int, ...]], list[int]] = {}
-    found: list[tuple[AssemblyPlan, PoseArrays]] = []
-    for i, s in enumerate(ss):
-        plan, pose = cached_plan(s, formulation, cache)
-        found.append((plan, pose))
+    found = cached_plans(list(ss), formulation, cache)
+    for i, (s, (plan, _)) in enumerate(zip(ss, found, strict=True)):
         if plan.condensation is None:
             parts = tuple(len(r.parts) for r in s.rigid)
             groups.setdefault((id(plan), parts), []).append(i)

@@ -38,6 +38,7 @@ from pinflex.core.structure import Structure
 from pinflex.errors import ModelError
 
 IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
 FORMULATIONS = ("exact", "condensed")
@@ -206,8 +207,19 @@ class AssemblyPlan:
         Raises:
             ModelError: as ``Structure.validate`` says (its message).
         """
-        k = pose.stiffness
-        if not (np.all(np.isfinite(k)) and np.all(k >= 0.0)) or self._short_element(pose):
+        self.check_numbers_many([s], pose.points[None], pose.stiffness[None])
+
+    def check_numbers_many(self, ss: list[Structure], points: FloatArray,
+                           stiffness: FloatArray) -> None:
+        """:meth:`check_numbers` at ``P`` poses (points (P, n, 3), stiffness (P, n_theta)).
+
+        Raises:
+            ModelError: for the first structure that fails, as :meth:`check_numbers`.
+        """
+        k = stiffness
+        bad = ~(np.isfinite(k) & (k >= 0.0)).all(axis=1) | self._short_elements(points)
+        if bad.any():
+            s = ss[int(np.flatnonzero(bad)[0])]
             s.validate()  # raises the precise error
             raise ModelError(f"robot {s.name!r}: invalid joint stiffness or beam element")
 
@@ -218,16 +230,20 @@ class AssemblyPlan:
         (``pose``: ``s``'s gathered arrays, if at hand).
         """
         pose = self.table.gather(s) if pose is None else pose
-        return bool(np.array_equal(pose.stiffness > 0.0, self.sprung)
-                    and np.array_equal(self.table.picks(pose.points), self.picks))
+        return bool(self.fits_many(pose.points[None], pose.stiffness[None])[0])
 
-    def _short_element(self, pose: PoseArrays) -> bool:
+    def fits_many(self, points: FloatArray, stiffness: FloatArray) -> NDArray[np.bool_]:
+        """(P,) :meth:`fits` at ``P`` poses of this topology, from their gathered arrays."""
+        return ((stiffness > 0.0) == self.sprung).all(axis=1) & (
+            self.table.picks_many(points) == self.picks).all(axis=1)
+
+    def _short_elements(self, points: FloatArray) -> NDArray[np.bool_]:
+        """(P,) True where an ``"elements"`` link has an element of (about) zero length."""
         if not self.seg_of.size:
-            return False
-        P = pose.points
-        seg = np.linalg.norm(P[self.seg[1]] - P[self.seg[0]], axis=1)
-        top = np.maximum(np.maximum.reduceat(seg, self.seg_start), 1.0)
-        return bool(np.any(seg <= 1e-9 * top[self.seg_of]))
+            return np.zeros(points.shape[0], dtype=bool)
+        seg = np.linalg.norm(points[:, self.seg[1]] - points[:, self.seg[0]], axis=2)
+        top = np.maximum(np.maximum.reduceat(seg, self.seg_start, axis=1), 1.0)
+        return np.any(seg <= 1e-9 * top[:, self.seg_of], axis=1)
 
 
 def _warn_modal_condensed(s: Structure, condensed_on: set[str]) -> None:
@@ -282,6 +298,36 @@ def cached_plan(s: Structure, formulation: str, cache: MutableMapping[Any, Any]
     plan = AssemblyPlan.of(s, formulation)
     cache[key] = plan
     return plan, plan.table.gather(s)
+
+
+def cached_plans(ss: list[Structure], formulation: str, cache: MutableMapping[Any, Any]
+                 ) -> list[tuple[AssemblyPlan, PoseArrays]]:
+    """:func:`cached_plan` of each structure, the checks of poses of one plan made at once.
+
+    Raises:
+        ModelError: invalid structure or formulation (the first that is).
+    """
+    out: list[tuple[AssemblyPlan, PoseArrays] | None] = [None] * len(ss)
+    by_key: dict[tuple[Any, ...], list[int]] = {}
+    for i, s in enumerate(ss):
+        by_key.setdefault(topology_key(s), []).append(i)
+    for key, idx in by_key.items():
+        plan = cache.get(("assembly plan", key, formulation))
+        if isinstance(plan, AssemblyPlan):
+            poses = [plan.table.gather(ss[i]) for i in idx]
+            points = np.stack([p.points for p in poses])
+            stiffness = np.stack([p.stiffness for p in poses])
+            fit = plan.fits_many(points, stiffness)
+            if fit.any():
+                at = np.flatnonzero(fit)
+                plan.check_numbers_many([ss[idx[k]] for k in at], points[at], stiffness[at])
+            for i, p, f in zip(idx, poses, fit, strict=True):
+                if f:
+                    out[i] = (plan, p)
+        for i in idx:  # the plan made (or made again) for these, as cached_plan does
+            if out[i] is None:
+                out[i] = cached_plan(ss[i], formulation, cache)
+    return [o for o in out if o is not None]
 
 
 def plan_for(s: Structure, formulation: str, cache: MutableMapping[Any, Any]) -> AssemblyPlan:
