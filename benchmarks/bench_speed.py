@@ -35,6 +35,11 @@ command against a new ``python`` running the OpenSees model: interpreter start a
 imports included, what a CLI user waits for), the latter both as the first command on a
 robot and as a command run again (pinflex then reads the URDF facts it cached on disk).
 
+Maps are timed as a user runs them (``pinflex.map``, one process: its poses analysed 32 at
+a time, their assemblies made together by ``Analyzer.modes_many``), beside the same poses
+analysed one by one (``Analyzer.modes``, the same Analyzer and caches) and the map's stages
+(the loop closure and the structure per pose, the assembly and the bounds per chunk).
+
 Timings are best of ``--repeat`` runs (the machine is shared: noisy).
 
     PYTHONPATH=$PWD python benchmarks/bench_speed.py [--repeat 5] [--map-side 12]
@@ -65,6 +70,8 @@ import pinflex  # noqa: E402
 from pinflex._blas import one_blas_thread  # noqa: E402
 from pinflex.analysis import reduction_sizing, solve_structure  # noqa: E402
 from pinflex.core.assembly import assemble  # noqa: E402
+from pinflex.core.assembly.batch import assemble_many  # noqa: E402
+from pinflex.core.autoreduce import error_estimates_many, sized_trial  # noqa: E402
 from pinflex.core.solvers.modal import solve as modal_solve  # noqa: E402
 from pinflex.robot.pose import solve_pose  # noqa: E402
 from pinflex.robot.structure import structure_at  # noqa: E402
@@ -264,6 +271,44 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
           + f" (rest of solve_structure: error bounds, truncation, checks {rest:.2f})")
 
 
+def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
+               n: int = 6, chunk: int = 32) -> None:
+    """Where a map pose's time goes: the stages of ``Analyzer.modes_many``, chunk by chunk.
+
+    Per pose, the loop closure and the structure (as in :func:`stages`), each pose's sized
+    first trial; per chunk, the assembly of all its poses at once; per pose, the
+    eigensolve; per chunk, the error bounds. Best of ``repeat`` sweeps per stage.
+    """
+    opts = pinflex.Options()
+    sizing = reduction_sizing(robot, n, opts)
+    names = ("loop closure", "structure at the pose", "sized trial", "assembly (together)",
+             "eigensolve", "error bounds (together)")
+    sums = np.zeros((repeat, len(names)))
+    with one_blas_thread():
+        for r in range(repeat):
+            for c in range(0, len(poses), chunk):
+                t0 = time.perf_counter()
+                qs = [solve_pose(robot, p).q for p in poses[c : c + chunk]]
+                t1 = time.perf_counter()
+                ss = [structure_at(robot, q, opts) for q in qs]
+                t2 = time.perf_counter()
+                trials = [sized_trial(s, sizing)[0] if sizing else s for s in ss]
+                t3 = time.perf_counter()
+                asms = assemble_many(trials, "exact", robot.cache)
+                t4 = time.perf_counter()
+                eigs = [modal_solve(a.K, a.M, n, a.mechanisms, check_symmetric=False)
+                        for a in asms]
+                t5 = time.perf_counter()
+                error_estimates_many(asms, np.array([e.omega2 for e in eigs]),
+                                     [e.shapes for e in eigs])
+                t6 = time.perf_counter()
+                sums[r] += np.diff([t0, t1, t2, t3, t4, t5, t6])
+    t = dict(zip(names, sums.min(axis=0) / len(poses) * 1e3, strict=True))
+    print(f"  map stages per pose [ms], {chunk} poses at a time, {n} modes: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in t.items())
+          + f"; total {sum(t.values()):.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
@@ -415,6 +460,7 @@ def main() -> None:
         t_many, t_each = paired(
             lambda a=an6, ps=poses: [a.modes_many(ps[i : i + 32]) for i in range(0, len(ps), 32)],
             lambda a=an6, ps=poses: [a.modes(p) for p in ps], rounds)
+        map_stages(robot, poses, rounds)
         print(f"  the map's poses analysed 32 at a time (Analyzer.modes_many: assembled "
               f"together) {t_many / len(poses) * 1e3:.2f} ms a pose, one by one "
               f"(Analyzer.modes) {t_each / len(poses) * 1e3:.2f} ms -> "
