@@ -115,7 +115,9 @@ def _motions_many(asms: list[Assembly], shapes: list[FloatArray]
     nbs = [n_boundary(b) for b in links]
     offsets = a.layout.beam_offset
     starts = np.array([offsets[b.name] for b in links])
-    R = np.array([[_axes(x.structure.beams[i]) for i in at] for x in asms])  # (P, L, 3, 3)
+    eye = np.eye(3)
+    R = np.array([[eye if (r := x.structure.beams[i].axes) is None else r for i in at]
+                  for x in asms])  # (P, L, 3, 3)
     nb = nbs[0]
     if nbs.count(nb) == len(nbs):  # links with as many attachment nodes: one block
         rows = (starts[:, None] + np.arange(nb)).ravel()
@@ -131,10 +133,6 @@ def _motions_many(asms: list[Assembly], shapes: list[FloatArray]
     ends = np.cumsum(nbs)
     return links, [np.ascontiguousarray(flat[:, e - k : e].transpose(1, 0, 2)).reshape(k, -1)
                    for k, e in zip(nbs, ends, strict=True)]
-
-
-def _axes(b: Beam) -> FloatArray:
-    return b.axes if b.axes is not None else np.eye(3)
 
 
 def family_key(s: Structure) -> tuple[tuple[int, int, int, int], ...]:

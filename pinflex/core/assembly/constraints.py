@@ -117,24 +117,24 @@ class ClosureProgram:
 
     def rows(self, tree: TreeBuilder, pose: PoseArrays) -> FloatArray:
         """(n_rows, n_z) the closure equations at this pose."""
-        return self.rows_of(tree.V[None], pose.points[None], tree.n_z)[0]
+        return self.rows_of(tree.V, pose.points, tree.n_z)
 
     def rows_of(self, V: FloatArray, points: FloatArray, n_z: int) -> FloatArray:
-        """(P, n_rows, n_z) the closure equations at ``P`` poses (:meth:`rows` of each).
+        """(..., n_rows, n_z) the closure equations at a pose, or at each of ``P`` poses.
 
         Args:
-            V: (P, 6, n_v) each pose's tree blocks
+            V: (..., 6, n_v) the tree blocks
                 (:func:`~pinflex.core.assembly.tree.tree_blocks`).
-            points: (P, n_points, 3) each pose's gathered points [m].
+            points: (..., n_points, 3) the gathered points [m].
             n_z: number of tree coordinates.
         """
-        C = np.zeros((V.shape[0], self.n_rows, n_z))
+        C = np.zeros((*V.shape[:-2], self.n_rows, n_z))
         if self.src.size:
             P = points
-            W = offset_columns(V[:, :, self.src],
-                               offsets(P[:, self.d[0]], P[:, self.d[1]])[:, self.side])
-            C[:, self.rows_a, self.z_a] = W[:, self.k_a, self.at_a]
-            C[:, self.rows_b, self.z_b] -= W[:, self.k_b, self.at_b]
+            W = offset_columns(V[..., self.src], offsets(P[..., self.d[0], :],
+                                                         P[..., self.d[1], :])[..., self.side, :])
+            C[..., self.rows_a, self.z_a] = W[..., self.k_a, self.at_a]
+            C[..., self.rows_b, self.z_b] -= W[..., self.k_b, self.at_b]
         return C
 
 

@@ -207,8 +207,8 @@ def grouped_beam_matrices(
             stacks.append(None)
             continue
         R = np.stack([beam_axes(b) for b in grp])
-        KM = rotate_group(cast("list[tuple[FloatArray, FloatArray]]", local), R[None],
-                          grp[0].nodes.shape[0])[0]
+        KM = rotate_group(cast("list[tuple[FloatArray, FloatArray]]", local), R,
+                          grp[0].nodes.shape[0])
         stacks.append(KM)
         for n, i in enumerate(idx):
             mats[beams[i].name] = BeamMatrices(KM[0, n], KM[1, n])
@@ -221,15 +221,17 @@ def rotate_group(local: Sequence[tuple[FloatArray, FloatArray]], R: FloatArray, 
 
     Args:
         local: each link's dense (K, M) in its local axes (the same at every pose).
-        R: (P, B, 3, 3) each link's axes (:func:`beam_axes`) at each pose.
+        R: (..., B, 3, 3) each link's axes (:func:`beam_axes`), at a pose or at each of
+            ``P`` poses.
         n_nodes: the links' node count.
 
     Returns:
-        (P, 2, B, n, n): per pose, the stiffnesses then the masses, as
-        :func:`rotate_blocks` gives them.
+        (..., 2, B, n, n): the stiffnesses then the masses, as :func:`rotate_blocks`
+        gives them.
     """
     A = np.stack([L[0] for L in local] + [L[1] for L in local])  # (2 B, n, n)
-    n, B = R.shape[0], R.shape[1]
-    AA = np.broadcast_to(A, (n, *A.shape)).reshape(n * 2 * B, *A.shape[1:])
-    out = rotate_blocks(AA, np.concatenate([R, R], axis=1).reshape(n * 2 * B, 3, 3), n_nodes)
-    return out.reshape(n, 2, B, *A.shape[1:])
+    lead, B = R.shape[:-3], R.shape[-3]
+    n = int(np.prod(lead))
+    AA = A if n == 1 else np.concatenate([A] * n)  # pose after pose
+    RR = np.concatenate([R, R], axis=-3).reshape(n * 2 * B, 3, 3)
+    return rotate_blocks(AA, RR, n_nodes).reshape(*lead, 2, B, *A.shape[1:])

@@ -53,15 +53,15 @@ class RigidRows:
 
     def fill(self, pose: PoseArrays, n_t: int) -> FloatArray:
         """(rows.size, n_t) these rows of ``S`` at the pose."""
-        return self.fill_many(pose.points[None], pose.axes[None], n_t)[0]
+        return self.fill_many(pose.points, pose.axes, n_t)
 
     def fill_many(self, points: FloatArray, axes: FloatArray, n_t: int) -> FloatArray:
-        """(P, rows.size, n_t) :meth:`fill` at ``P`` poses (points (P, n, 3), axes (P, 6, n))."""
-        S = np.zeros((points.shape[0], self.rows.size, n_t))
-        S[:, self.unit_at, self.unit_t] = 1.0
+        """(..., rows.size, n_t) :meth:`fill` at poses (points (..., n, 3), axes (..., 6, n))."""
+        S = np.zeros((*points.shape[:-2], self.rows.size, n_t))
+        S[..., self.unit_at, self.unit_t] = 1.0
         if self.t.size:
-            d = offsets(points[:, self.node_pt], points[:, self.joint_pt])
-            S[:, self.node_at, self.t] = offset_columns(axes[:, :, self.h], d)
+            d = offsets(points[..., self.node_pt, :], points[..., self.joint_pt, :])
+            S[..., self.node_at, self.t] = offset_columns(axes[..., self.h], d)
         return S
 
 

@@ -207,17 +207,17 @@ class AssemblyPlan:
         Raises:
             ModelError: as ``Structure.validate`` says (its message).
         """
-        self.check_numbers_many([s], pose.points[None], pose.stiffness[None])
+        self.check_numbers_many([s], pose.points, pose.stiffness)
 
     def check_numbers_many(self, ss: list[Structure], points: FloatArray,
                            stiffness: FloatArray) -> None:
-        """:meth:`check_numbers` at ``P`` poses (points (P, n, 3), stiffness (P, n_theta)).
+        """:meth:`check_numbers` at poses (points (..., n, 3), stiffness (..., n_theta)).
 
         Raises:
             ModelError: for the first structure that fails, as :meth:`check_numbers`.
         """
         k = stiffness
-        bad = ~(np.isfinite(k) & (k >= 0.0)).all(axis=1) | self._short_elements(points)
+        bad = ~(np.isfinite(k) & (k >= 0.0)).all(axis=-1) | self._short_elements(points)
         if bad.any():
             s = ss[int(np.flatnonzero(bad)[0])]
             s.validate()  # raises the precise error
@@ -230,20 +230,20 @@ class AssemblyPlan:
         (``pose``: ``s``'s gathered arrays, if at hand).
         """
         pose = self.table.gather(s) if pose is None else pose
-        return bool(self.fits_many(pose.points[None], pose.stiffness[None])[0])
+        return bool(self.fits_many(pose.points, pose.stiffness))
 
     def fits_many(self, points: FloatArray, stiffness: FloatArray) -> NDArray[np.bool_]:
-        """(P,) :meth:`fits` at ``P`` poses of this topology, from their gathered arrays."""
-        return ((stiffness > 0.0) == self.sprung).all(axis=1) & (
-            self.table.picks_many(points) == self.picks).all(axis=1)
+        """(...,) :meth:`fits` at poses of this topology, from their gathered arrays."""
+        return ((stiffness > 0.0) == self.sprung).all(axis=-1) & (
+            self.table.picks_many(points) == self.picks).all(axis=-1)
 
     def _short_elements(self, points: FloatArray) -> NDArray[np.bool_]:
-        """(P,) True where an ``"elements"`` link has an element of (about) zero length."""
+        """(...,) True where an ``"elements"`` link has an element of (about) zero length."""
         if not self.seg_of.size:
-            return np.zeros(points.shape[0], dtype=bool)
-        seg = np.linalg.norm(points[:, self.seg[1]] - points[:, self.seg[0]], axis=2)
-        top = np.maximum(np.maximum.reduceat(seg, self.seg_start, axis=1), 1.0)
-        return np.any(seg <= 1e-9 * top[:, self.seg_of], axis=1)
+            return np.zeros(points.shape[:-2], dtype=bool)
+        seg = np.linalg.norm(points[..., self.seg[1], :] - points[..., self.seg[0], :], axis=-1)
+        top = np.maximum(np.maximum.reduceat(seg, self.seg_start, axis=-1), 1.0)
+        return np.any(seg <= 1e-9 * top[..., self.seg_of], axis=-1)
 
 
 def _warn_modal_condensed(s: Structure, condensed_on: set[str]) -> None:

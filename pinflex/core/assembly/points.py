@@ -143,18 +143,18 @@ class PointTable:
 
     def picks(self, points: FloatArray) -> IntArray:
         """(n_picks,) the chosen node of each pick (index along its beam), first on ties."""
-        return self.picks_many(points[None])[0]
+        return self.picks_many(points)
 
     def picks_many(self, points: FloatArray) -> IntArray:
-        """(P, n_picks) :meth:`picks` at ``P`` poses (``points``: (P, n_points, 3))."""
+        """(..., n_picks) :meth:`picks` at a pose or at poses (``points``: (..., n_points, 3))."""
         if self.pick_start.size == 0:
-            return np.zeros((points.shape[0], 0), dtype=np.int64)
-        d = points[:, self.pick_nodes] - points[:, self.pick_points]
-        d2 = np.einsum("pij,pij->pi", d, d)
-        low = np.minimum.reduceat(d2, self.pick_start, axis=1)
+            return np.zeros((*points.shape[:-2], 0), dtype=np.int64)
+        d = points[..., self.pick_nodes, :] - points[..., self.pick_points, :]
+        d2 = np.einsum("...ij,...ij->...i", d, d)
+        low = np.minimum.reduceat(d2, self.pick_start, axis=-1)
         # the first candidate at the lowest distance of each pick
-        at = np.where(d2 == low[:, self.pick_of], np.arange(d2.shape[1]), d2.shape[1])
-        return (np.minimum.reduceat(at, self.pick_start, axis=1)
+        at = np.where(d2 == low[..., self.pick_of], np.arange(d2.shape[-1]), d2.shape[-1])
+        return (np.minimum.reduceat(at, self.pick_start, axis=-1)
                 - self.pick_start).astype(np.int64)
 
 

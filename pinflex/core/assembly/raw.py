@@ -147,22 +147,23 @@ class Projection:
             stiffness: (n_theta,) the joint stiffnesses (stacked).
             elim: the elimination of the closure (and condensation) equations.
         """
-        K, M = self.generalised_of([s], tree.V[None], [st[None] for st in stacks],
-                                   stiffness[None], elim, elim.X[None])
-        return K[0], M[0]
+        return self.generalised_of([s], tree.V, stacks, stiffness, elim, elim.X)
 
     def generalised_of(self, ss: list[Structure], V: FloatArray, stacks: list[FloatArray],
                        stiffness: FloatArray, elim: Elimination, X: FloatArray
                        ) -> tuple[FloatArray, FloatArray]:
-        """(P, n_q, n_q) :meth:`generalised` at ``P`` poses of one partition, the same numbers.
+        """(..., n_q, n_q) :meth:`generalised` at a pose, or at poses of one partition.
+
+        The same numbers; a leading axis of ``P`` poses on every array but ``ss`` (none
+        for one pose, as :meth:`generalised` calls it).
 
         Args:
             ss: the structures, one per pose.
-            V: (P, 6, n_v) their tree blocks.
-            stacks: per rotation group, (P, 2, B, n, n) world stiffnesses and masses.
-            stiffness: (P, n_theta) the joint stiffnesses.
+            V: (..., 6, n_v) their tree blocks.
+            stacks: per rotation group, (..., 2, B, n, n) world stiffnesses and masses.
+            stiffness: (..., n_theta) the joint stiffnesses.
             elim: an elimination of the partition (its masters and slaves).
-            X: (P, r, n_q) each pose's ``z[slaves] = X q``.
+            X: (..., r, n_q) each pose's ``z[slaves] = X q``.
         """
         key = elim.slaves.tobytes()
         kept = self._places.get(key)
@@ -171,31 +172,37 @@ class Projection:
                 self._places.clear()
             kept = self._places[key] = self._placement(elim)
         at, dump = kept
-        n = V.shape[0]
-        val: list[FloatArray] = [stiffness[:, self.spring_at]]
+        lead = V.shape[:-2]
+        val: list[FloatArray] = [stiffness[..., self.spring_at]]
         for g in self.beams:
-            KM = stacks[g.stack[0]] if g.stack[1] is None else stacks[g.stack[0]][:, :, g.stack[1]]
+            KM = stacks[g.stack[0]]
+            if g.stack[1] is not None:
+                KM = KM[..., g.stack[1], :, :]
             nb, ke = g.cols.shape
-            A = V[:, :, g.cols.ravel()].reshape(n, 6, nb, ke).transpose(0, 2, 1, 3)[:, None]
+            # (..., 1, nb, 6, ke): each link's entry block, alike for K and M
+            A = V[..., g.cols.ravel()].reshape(*lead, 1, 6, nb, ke).swapaxes(-3, -2)
             KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
             top = A.swapaxes(-1, -2) @ KT[..., g.entry, :]
             blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
             blk = 0.5 * (blk + blk.swapaxes(-1, -2))
-            val += [blk[:, 0].reshape(n, -1), blk[:, 1].reshape(n, -1)]
+            val += [blk[..., 0, :, :, :].reshape(*lead, -1),
+                    blk[..., 1, :, :, :].reshape(*lead, -1)]
         for rg in self.rigid:
             nb, k = rg.cols.shape
-            A = V[:, :, rg.cols.ravel()].reshape(n, 6, nb, k).transpose(0, 2, 1, 3)
-            blk = A.swapaxes(-1, -2) @ _rigid_masses(ss, rg.index) @ A
-            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).reshape(n, -1))
+            A = V[..., rg.cols.ravel()].reshape(*lead, 6, nb, k).swapaxes(-3, -2)
+            Mb = _rigid_masses(ss, rg.index)
+            blk = A.swapaxes(-1, -2) @ (Mb if lead else Mb[0]) @ A
+            val.append((0.5 * (blk + blk.swapaxes(-1, -2))).reshape(*lead, -1))
         n_q, r = elim.masters.size, elim.slaves.size
         size = dump + 1
-        places = at if n == 1 else (at[None, :] + size * np.arange(n)[:, None]).ravel()
-        buf: FloatArray = np.bincount(places, np.concatenate(val, axis=1).ravel(),
+        n = len(ss)
+        places = at if not lead else (at[None, :] + size * np.arange(n)[:, None]).ravel()
+        buf: FloatArray = np.bincount(places, np.concatenate(val, axis=-1).ravel(),
                                       minlength=n * size).astype(float, copy=False)
-        buf = buf.reshape(n, size)
-        KM = buf[:, : 2 * n_q * n_q].reshape(n, 2, n_q, n_q)
-        _correct(KM, buf[:, 2 * n_q * n_q : dump].reshape(n, 2, r, self.n_z), X)
-        return KM[:, 0], KM[:, 1]
+        buf = buf.reshape(*lead, size)
+        KM = buf[..., : 2 * n_q * n_q].reshape(*lead, 2, n_q, n_q)
+        _correct(KM, buf[..., 2 * n_q * n_q : dump].reshape(*lead, 2, r, self.n_z), X)
+        return KM[..., 0, :, :], KM[..., 1, :, :]
 
     def _placement(self, elim: Elimination) -> tuple[IntArray, int]:
         """Where each value of :meth:`generalised` goes in its buffer, for this partition.
@@ -239,7 +246,7 @@ class Projection:
 
 
 def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
-    """``K <- P^T A P`` in place, for ``K`` and ``M`` at once, at every pose.
+    """``K <- P^T A P`` in place, for ``K`` and ``M`` at once (at a pose, or at each pose).
 
     From ``K = A[m, m]`` and ``AS = A[s]`` (columns: masters, then slaves), ``A``
     symmetric. With ``D = A[m, s] X[:, c]`` (``c``: the columns where ``X`` is not zero, at
@@ -248,21 +255,22 @@ def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
     rows' transpose (exactly symmetric).
 
     Args:
-        KM: (P, 2, n_q, n_q) ``K`` and ``M``.
-        AS: (P, 2, r, n_z) their slave rows.
-        X: (P, r, n_q) ``z[slaves] = X q``.
+        KM: (..., 2, n_q, n_q) ``K`` and ``M``.
+        AS: (..., 2, r, n_z) their slave rows.
+        X: (..., r, n_q) ``z[slaves] = X q``.
     """
     n_q = KM.shape[-1]
-    c = np.flatnonzero(X.any(axis=(0, 1))) if X.size else np.zeros(0, dtype=np.int64)
+    c = (np.flatnonzero(X.any(axis=tuple(range(X.ndim - 1)))) if X.size
+         else np.zeros(0, dtype=np.int64))
     if not c.size:
         return
-    Xc = X[:, None, :, c]  # (P, 1, r, |c|)
-    Dt = Xc.swapaxes(-1, -2) @ AS[..., :n_q]  # (P, 2, |c|, n_q)
-    rows = KM[:, :, c, :] + Dt
+    Xc = X[..., None, :, c]  # (..., 1, r, |c|)
+    Dt = Xc.swapaxes(-1, -2) @ AS[..., :n_q]  # (..., 2, |c|, n_q)
+    rows = KM[..., c, :] + Dt
     cc = Dt[..., c].swapaxes(-1, -2) + Xc.swapaxes(-1, -2) @ (AS[..., n_q:] @ Xc)
     cc = rows[..., c] + cc
     rows[..., c] = 0.5 * (cc + cc.swapaxes(-1, -2))
-    KM[:, :, c, :] = rows
+    KM[..., c, :] = rows
     KM[..., c] = rows.swapaxes(-1, -2)
 
 

@@ -50,26 +50,30 @@ class Tree:
 
 
 def tree_blocks(prog: TreeProgram, points: FloatArray, axes: FloatArray) -> FloatArray:
-    """Every body's block of rows at each of ``P`` poses (see :class:`TreeBuilder`).
+    """Every body's block of rows at a pose, or at each of ``P`` poses (see :class:`TreeBuilder`).
+
+    Leading axes (poses) are kept: one pose's arrays give one pose's ``V``, with the same
+    indexing as before poses were batched (no axis of length 1 to carry).
 
     Args:
         prog: the tree program.
-        points: (P, n_points, 3) each pose's gathered points [m].
-        axes: (P, 6, n_theta) each pose's joint axes.
+        points: (..., n_points, 3) the gathered points [m].
+        axes: (..., 6, n_theta) the joint axes.
 
     Returns:
-        (P, 6, n_v) ``V`` of each pose: the numbers of a pose alone.
+        (..., 6, n_v) ``V``: each pose's numbers as if alone.
     """
-    n = points.shape[0]
-    V = np.broadcast_to(prog.v_init, (n, *prog.v_init.shape)).copy()
+    lead = points.shape[:-2]
+    V = np.empty((*lead, *prog.v_init.shape))
+    V[...] = prog.v_init
     for lv in prog.levels:
-        D = offsets(points[:, lv.d[0]], points[:, lv.d[1]]).reshape(n, 3, -1, 3)  # d1, d2, d3
-        U = np.empty((n, 6, lv.dst.size))
+        D = offsets(points[..., lv.d[0], :], points[..., lv.d[1], :]).reshape(*lead, 3, -1, 3)
+        U = np.empty((*lead, 6, lv.dst.size))  # d1, d2, d3 per joint: D[..., k, :, :]
         if lv.src.size:
-            W = offset_columns(V[:, :, lv.src], D[:, 0][:, lv.port_j])
-            U[:, :, lv.port_at] = offset_columns(W, D[:, 1][:, lv.port_j])
-        U[:, :, lv.theta_at] = axes[:, :, lv.theta_h]
-        V[:, :, lv.dst] = offset_columns(U, D[:, 2][:, lv.seg_j])
+            W = offset_columns(V[..., lv.src], D[..., 0, lv.port_j, :])
+            U[..., lv.port_at] = offset_columns(W, D[..., 1, lv.port_j, :])
+        U[..., lv.theta_at] = axes[..., lv.theta_h]
+        V[..., lv.dst] = offset_columns(U, D[..., 2, lv.seg_j, :])
     return V
 
 
@@ -92,38 +96,40 @@ def z_scales(prog: TreeProgram, axes: FloatArray, length: FloatArray) -> FloatAr
 
 def dense_maps(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination,
                X: FloatArray) -> FloatArray:
-    """(P, n_raw, n_q) :meth:`TreeBuilder.dense_map` at ``P`` poses of one partition.
+    """(..., n_raw, n_q) :meth:`TreeBuilder.dense_map` at a pose, or at poses of one partition.
 
     Args:
         prog: the tree program.
         n_raw: number of raw coordinates.
-        V: (P, 6, n_v) each pose's blocks (:func:`tree_blocks`).
+        V: (..., 6, n_v) the poses' blocks (:func:`tree_blocks`).
         elim: an elimination of the partition (its masters and slaves).
-        X: (P, r, n_q) each pose's ``z[slaves] = X q``.
+        X: (..., r, n_q) each pose's ``z[slaves] = X q``.
     """
     m, sl = elim.masters, elim.slaves
-    n, n_q = V.shape[0], m.size
+    lead, n_q = V.shape[:-2], m.size
     pos = np.full(prog.n_z, -1, dtype=np.int64)
     pos[m] = np.arange(n_q)
-    T = np.zeros((n, n_raw, n_q))
-    T[:, prog.z_raw[m], np.arange(n_q)] = 1.0
-    vals = V[:, :, prog.blk_v]
+    T = np.zeros((*lead, n_raw, n_q))
+    T[..., prog.z_raw[m], np.arange(n_q)] = 1.0
+    vals = V[..., prog.blk_v]
     q = pos[prog.blk_z]
     master = q >= 0
-    T[:, prog.blk_rows[master], q[master]] = vals[:, master]
+    T[..., prog.blk_rows[master], q[master]] = vals[..., master]
     if sl.size:
         pos[sl] = np.arange(sl.size)
-        slave = ~master
+        # an entry zero at every pose adds nothing
+        nonzero = vals != 0.0
+        slave = ~master & (nonzero.any(axis=tuple(range(len(lead)))) if lead else nonzero)
         rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
         cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
-        data = np.concatenate([np.ones((n, sl.size)), vals[:, slave]], axis=1)
+        data = np.concatenate([np.ones((*lead, sl.size)), vals[..., slave]], axis=-1)
         hit = np.unique(rows)
-        S = np.zeros((n, hit.size, sl.size))
-        S[:, np.searchsorted(hit, rows), cols] = data
+        S = np.zeros((*lead, hit.size, sl.size))
+        S[..., np.searchsorted(hit, rows), cols] = data
         if hit.size == n_raw:
             T += S @ X
         else:
-            T[:, hit] += S @ X
+            T[..., hit, :] += S @ X
     return T
 
 
@@ -141,9 +147,8 @@ class TreeBuilder:
 
     def __init__(self, s: Structure, layout: Layout, prog: TreeProgram, pose: PoseArrays,
                  length: float) -> None:
-        axes = pose.axes[None]
-        self._bind(s, layout, prog, tree_blocks(prog, pose.points[None], axes)[0],
-                   z_scales(prog, axes, np.array([length]))[0])
+        self._bind(s, layout, prog, tree_blocks(prog, pose.points, pose.axes),
+                   z_scales(prog, pose.axes[None], np.array([length]))[0])
 
     @classmethod
     def of_arrays(cls, s: Structure, layout: Layout, prog: TreeProgram, V: FloatArray,
@@ -219,7 +224,7 @@ class TreeBuilder:
         rows that involve a slave take ``S X`` (``S``: their slave columns), as there
         (:func:`dense_maps`, for one pose).
         """
-        return dense_maps(self.prog, self.layout.n_raw, self.V[None], elim, elim.X[None])[0]
+        return dense_maps(self.prog, self.layout.n_raw, self.V, elim, elim.X)
 
     def dense_tree(self) -> FloatArray:
         """(n_raw, n_z) the tree map as a dense array (for small models)."""
