@@ -434,7 +434,7 @@ def main() -> None:
         t = time.perf_counter()
         pinflex.map(robot, grid=grid, n=6, processes=1)
         rate_first = side * side / (time.perf_counter() - t)
-        rounds = max(1, min(3, args.repeat))
+        rounds = max(1, args.repeat)  # maps are short (0.2-0.8 s): best of as many
         rate = side * side / best(lambda r=robot, g=grid: pinflex.map(
             r, grid=g, n=6, processes=1), rounds)
         rate_plain = side * side / best(lambda r=robot, g=grid: pinflex.map(
