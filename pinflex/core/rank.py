@@ -75,13 +75,32 @@ def scaled_rows(C: FloatArray, col_scale: FloatArray, what: str = "rank") -> Flo
             with the largest entry, and against a NaN every comparison is false, so a
             row with a NaN would be dropped as empty, unseen.
     """
+    Cs, norms, keep = scaled_parts(C, col_scale, what)
+    return Cs[keep] / norms[keep, None]
+
+
+def scaled_parts(C: FloatArray, col_scale: FloatArray, what: str = "rank"
+                 ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """:func:`scaled_rows` before its rows are dropped and normalised, at one or many poses.
+
+    Args:
+        C: (..., m, n) equations (leading axes: poses, each scaled on its own).
+        col_scale: (..., n) characteristic size of each coordinate.
+        what: what the equations are for, in the error.
+
+    Returns:
+        The scaled equations with round-off entries cleared (..., m, n), their rows' norms
+        (..., m), and the rows :func:`scaled_rows` keeps (..., m).
+
+    Raises:
+        ModelError: equations that are not finite (see :func:`scaled_rows`).
+    """
     if not np.all(np.isfinite(C)):
         raise ModelError(f"{what}: the equations are not finite (a NaN or inf in the "
                          f"geometry)")
-    Cs = C * col_scale[None, :]
+    Cs = C * col_scale[..., None, :]
     mag = np.abs(Cs)
-    big = float(mag.max(initial=0.0))
-    Cs[mag <= 1e-13 * big] = 0.0
-    norms = np.sqrt(np.add.reduce(Cs * Cs, axis=1))  # np.linalg.norm's sums, without its checks
-    keep = norms > 1e-10 * big
-    return Cs[keep] / norms[keep, None]
+    big = mag.max(axis=(-2, -1), initial=0.0)  # per pose
+    Cs[mag <= 1e-13 * big[..., None, None]] = 0.0
+    norms = np.sqrt(np.add.reduce(Cs * Cs, axis=-1))  # np.linalg.norm's sums, without its checks
+    return Cs, norms, norms > 1e-10 * big[..., None]

@@ -142,18 +142,14 @@ class Evaluator:
 
     def __call__(self, flat: int) -> Outcome:
         """Analyse the pose at a flat index; failures (:data:`POSE_FAILURES`) are returned."""
-        try:
-            pose = self.pose(flat)
-            res = self._analyzer.modes(pose)
-        except POSE_FAILURES as exc:  # a failed pose must not stop the map; a bug must
-            return self._failed(flat, exc)
-        return self._outcome(flat, res)
+        return self.chunk([flat])[0]
 
     def chunk(self, flats: Sequence[int]) -> list[Outcome]:
         """The outcomes of several poses, analysed together (:meth:`Analyzer.modes_many`).
 
-        The same outcome for each pose as :meth:`__call__` gives, faster: their assemblies
-        are made at once.
+        Each pose's outcome is that of the pose analysed alone (``pinflex.modes``); a
+        failed pose (:data:`POSE_FAILURES`) is returned with its reason, the others are
+        analysed: a failed pose must not stop the map, a bug must.
         """
         got = self._analyzer.modes_many([self.pose(f) for f in flats], errors="return")
         return [self._failed(f, r) if isinstance(r, Exception) else self._outcome(f, r)

@@ -24,6 +24,7 @@ from pinflex.core.assembly.program import TreeProgram, frozen
 from pinflex.core.elimination import Elimination, null_space
 from pinflex.core.joints import offset_columns, offsets
 from pinflex.core.rank import rank as numerical_rank
+from pinflex.core.rank import scaled_parts
 from pinflex.core.structure import GROUND, Structure
 
 FloatArray = NDArray[np.float64]
@@ -158,15 +159,9 @@ class MechanismProgram:
         C = closure_rows[:, :, self.closure.rows] @ self.closure.fill_many(points, axes, n_t)
         if not np.all(np.isfinite(C)):
             return np.zeros(n_p, dtype=bool)  # motions() raises the error, naming it
-        # rank.scaled_rows, pose by pose, with the same numbers
-        Cs = C * z_scale[:, None, self.free_z]
-        mag = np.abs(Cs)
-        big = mag.max(axis=(1, 2))
-        Cs[mag <= 1e-13 * big[:, None, None]] = 0.0
-        norms = np.sqrt(np.add.reduce(Cs * Cs, axis=2))
-        # the rows scaled_rows keeps (a planar robot's out-of-plane rows are empty at
-        # every pose: the same rows dropped at each)
-        keep = norms > 1e-10 * big[:, None]
+        # rank.scaled_rows pose by pose, the rows it keeps alike at every pose (a planar
+        # robot's out-of-plane rows are empty at each)
+        Cs, norms, keep = scaled_parts(C, z_scale[:, self.free_z], "mechanism rank test")
         rows = np.flatnonzero(keep[0])
         full = (keep == keep[0]).all(axis=1)
         if rows.size < n_t or not full.any():

@@ -288,7 +288,7 @@ def cached_plan(s: Structure, formulation: str, cache: MutableMapping[Any, Any]
     Raises:
         ModelError: invalid structure or formulation.
     """
-    key = ("assembly plan", topology_key(s), formulation)
+    key = _cache_key(topology_key(s), formulation)
     plan = cache.get(key)
     if isinstance(plan, AssemblyPlan):
         pose = plan.table.gather(s)
@@ -298,6 +298,11 @@ def cached_plan(s: Structure, formulation: str, cache: MutableMapping[Any, Any]
     plan = AssemblyPlan.of(s, formulation)
     cache[key] = plan
     return plan, plan.table.gather(s)
+
+
+def _cache_key(topology: tuple[Any, ...], formulation: str) -> tuple[Any, ...]:
+    """Where a plan of this topology and formulation is kept in a cache."""
+    return ("assembly plan", topology, formulation)
 
 
 def cached_plans(ss: list[Structure], formulation: str, cache: MutableMapping[Any, Any]
@@ -312,7 +317,7 @@ def cached_plans(ss: list[Structure], formulation: str, cache: MutableMapping[An
     for i, s in enumerate(ss):
         by_key.setdefault(topology_key(s), []).append(i)
     for key, idx in by_key.items():
-        plan = cache.get(("assembly plan", key, formulation))
+        plan = cache.get(_cache_key(key, formulation))
         if isinstance(plan, AssemblyPlan):
             poses = [plan.table.gather(ss[i]) for i in idx]
             points = np.stack([p.points for p in poses])
