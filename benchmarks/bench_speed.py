@@ -73,7 +73,7 @@ from pinflex.core.assembly import assemble  # noqa: E402
 from pinflex.core.assembly.batch import assemble_many  # noqa: E402
 from pinflex.core.autoreduce import error_estimates_many, sized_trial  # noqa: E402
 from pinflex.core.solvers.modal import solve as modal_solve  # noqa: E402
-from pinflex.robot.pose import solve_pose  # noqa: E402
+from pinflex.robot.pose import Pose, solve_pose, solve_poses  # noqa: E402
 from pinflex.robot.structure import structure_at  # noqa: E402
 
 N = 10
@@ -244,7 +244,7 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, N, opts)  # the Analyzer's first trial (cached)
-    names = ("loop closure", "structure at the pose", "solve_structure", "assembly",
+    names = ("loop closure (together)", "structure at the pose", "solve_structure", "assembly",
              "eigensolve")
     sums = np.zeros((repeat, len(names)))
     dofs = set()
@@ -271,24 +271,32 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
           + f" (rest of solve_structure: error bounds, truncation, checks {rest:.2f})")
 
 
+def _closed(p: Pose | Exception) -> Pose:
+    """A pose of :func:`solve_poses`, or its error raised (the benchmark's poses close)."""
+    if isinstance(p, Exception):
+        raise p
+    return p
+
+
 def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
                n: int = 6, chunk: int = 32) -> None:
     """Where a map pose's time goes: the stages of ``Analyzer.modes_many``, chunk by chunk.
 
-    Per pose, the loop closure and the structure (as in :func:`stages`), each pose's sized
-    first trial; per chunk, the assembly of all its poses at once; per pose, the
-    eigensolve; per chunk, the error bounds. Best of ``repeat`` sweeps per stage.
+    Per chunk, the loop closure of all its poses at once (their Newton iterations
+    together); per pose, the structure (as in :func:`stages`) and its sized first trial;
+    per chunk, the assembly of all its poses at once; per pose, the eigensolve; per
+    chunk, the error bounds. Best of ``repeat`` sweeps per stage.
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, n, opts)
-    names = ("loop closure", "structure at the pose", "sized trial", "assembly (together)",
+    names = ("loop closure (together)", "structure at the pose", "sized trial", "assembly (together)",
              "eigensolve", "error bounds (together)")
     sums = np.zeros((repeat, len(names)))
     with one_blas_thread():
         for r in range(repeat):
             for c in range(0, len(poses), chunk):
                 t0 = time.perf_counter()
-                qs = [solve_pose(robot, p).q for p in poses[c : c + chunk]]
+                qs = [_closed(p).q for p in solve_poses(robot, poses[c : c + chunk])]
                 t1 = time.perf_counter()
                 ss = [structure_at(robot, q, opts) for q in qs]
                 t2 = time.perf_counter()

@@ -40,7 +40,7 @@ from pinflex.robot.motion import (
     frame_index,
     reference_map,
 )
-from pinflex.robot.pose import Pose, Target, pose_at, solve_pose
+from pinflex.robot.pose import Pose, Target, pose_at, solve_pose, solve_poses
 from pinflex.robot.robot import Robot
 from pinflex.robot.sizes import check_assembled, check_finite, check_memory
 from pinflex.robot.structure import structure_at
@@ -309,10 +309,15 @@ def _prepare(robot: Robot, pose: str | Mapping[str, float] | Target | None, opts
              q: Any = None, q0: FloatArray | None = None) -> tuple[Pose, Structure]:
     """The pose (loops closed) and the structure at it, checked."""
     p = _pose(robot, pose, q, q0)
+    return p, _structure(robot, p, opts)
+
+
+def _structure(robot: Robot, p: Pose, opts: Options) -> Structure:
+    """The structure at a pose, checked."""
     s = structure_at(robot, p.q, opts)
     check_finite(s)
     check_memory(s, robot.name)  # before anything of the model's size is allocated
-    return p, s
+    return s
 
 
 def _result(robot: Robot, p: Pose, opts: Options,
@@ -444,8 +449,9 @@ class Analyzer:
                    errors: str = "raise") -> list[ModalResult | Exception]:
         """:meth:`modes` at many poses, the same answers, faster: assembled together.
 
-        Each pose's loops are closed and its structure made as :meth:`modes` does; the
-        assemblies of all poses are then made at once
+        Each pose's loops are closed as :meth:`modes` closes them, the poses' Newton
+        iterations together (:func:`~pinflex.robot.pose.solve_poses`), and its structure
+        made; the assemblies of all poses are then made at once
         (:func:`~pinflex.core.assembly.batch.assemble_many`) and each pose solved. What a
         pose gives does not depend on the others (nor on ``warm_start``, which this method
         does not use). A map analyses its poses in chunks this way.
@@ -466,9 +472,11 @@ class Analyzer:
         out: list[ModalResult | Exception | None] = [None] * len(poses)
         ready: list[tuple[int, Pose, Structure]] = []
         with one_blas_thread():
-            for i, pose in enumerate(poses):
+            for i, p in enumerate(solve_poses(robot, poses)):  # their Newtons together
                 try:
-                    ready.append((i, *_prepare(robot, pose, opts)))
+                    if isinstance(p, Exception):
+                        raise p
+                    ready.append((i, p, _structure(robot, p, opts)))
                 except ANALYSIS_FAILURES as exc:  # this pose only
                     if errors == "raise":
                         raise

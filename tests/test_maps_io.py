@@ -37,6 +37,7 @@ from pinflex.maps.grid import MAX_COUNT, check_axes, parse_grid
 from pinflex.maps.progress import Progress
 from pinflex.maps.reader import NOT_COMPUTED
 from pinflex.maps.result import MapResult
+from pinflex.robot.pose import Pose
 
 DATA = Path(__file__).parent / "data" / "maps"
 MAPS = Path(pinflex.__file__).parent / "maps"
@@ -470,10 +471,11 @@ def test_map_progress_on_stderr(robot: pinflex.Robot, capsys: pytest.CaptureFixt
 # ----------------------------------------------------------------------------- failures
 
 
-@pytest.mark.parametrize("where", ["_prepare", "solve_structures"])
+@pytest.mark.parametrize("where", ["solve_poses", "_structure", "solve_structures"])
 def test_a_bug_in_a_pose_stops_the_map(robot: pinflex.Robot, monkeypatch: pytest.MonkeyPatch,
                                        where: str) -> None:
-    # a map's poses are prepared one by one (loop closure, structure), then solved together
+    # a map chunk's loops are closed together, its structures made one by one, then its
+    # poses solved together
     def bug(*args: object) -> None:
         raise TypeError("a programming error")
 
@@ -486,7 +488,7 @@ def test_a_bug_in_a_worker_process_stops_the_map(monkeypatch: pytest.MonkeyPatch
     def bug(*args: object) -> None:
         raise KeyError("a programming error")
 
-    monkeypatch.setattr(analysis_module, "_prepare", bug)  # forked workers inherit it
+    monkeypatch.setattr(analysis_module, "_structure", bug)  # forked workers inherit it
     monkeypatch.setenv("PINFLEX_MP_START", "fork")
     with pytest.raises(KeyError, match="a programming error"):
         pinflex.map("2prrr", grid={"mot1": [0.0, 0.1]}, n=2, processes=2, chunk_size=1)
@@ -500,14 +502,14 @@ def test_a_bug_in_a_worker_process_stops_the_map(monkeypatch: pytest.MonkeyPatch
 def test_numerical_failures_are_failed_poses(robot: pinflex.Robot,
                                              monkeypatch: pytest.MonkeyPatch,
                                              exc: Exception, words: str) -> None:
-    real = analysis_module._prepare
+    real = analysis_module._structure
 
-    def fail_at_second(robot: pinflex.Robot, pose: dict, *args: object) -> object:
-        if pose["mot1"] > 0.05:
+    def fail_at_second(robot: pinflex.Robot, pose: Pose, *args: object) -> object:
+        if pose.actuated["mot1"] > 0.05:
             raise exc
         return real(robot, pose, *args)
 
-    monkeypatch.setattr(analysis_module, "_prepare", fail_at_second)
+    monkeypatch.setattr(analysis_module, "_structure", fail_at_second)
     res = pinflex.map(robot, grid={"mot1": [0.0, 0.1]}, n=2)
     assert res.ok.tolist() == [True, False] and words in res.errors[(1,)]
 

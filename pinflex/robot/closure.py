@@ -3,7 +3,9 @@
 Per closure ``[a, b]``: the position gap ``p_b - p_a`` [m] and, for a 6d closure, the
 rotation gap ``R_a log3(R_a^T R_b)`` [rad]; its Jacobian is the difference of the two
 frames' Jacobians in LOCAL_WORLD_ALIGNED. The closures' frame ids and rows are found
-once per Robot (``robot.cache``); a pose places only the closure frames.
+once per Robot (``robot.cache``); a pose places only the closure frames. Both are given
+for many configurations at once (the closure Newton of a map's poses,
+:mod:`pinflex.robot.newton`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Loops:
-    """The closures as index arrays.
+    """The closures as index arrays, and their residual and its Jacobian.
 
     Attributes:
         names: ``"[a, b]"`` per closure.
@@ -32,6 +34,7 @@ class Loops:
         rows: of the closures' stacked ``[dp; dr]`` (6 per closure), those of the residual.
         position_rows: (nc, 3) where each closure's ``dp`` is in the residual.
         rotation_rows: (n6, 3) where each 6d closure's ``dr`` is.
+        six: per closure, whether it is 6d (its rotation gap is in the residual).
     """
 
     names: tuple[str, ...]
@@ -41,6 +44,59 @@ class Loops:
     rows: NDArray[np.intp]
     position_rows: NDArray[np.intp]
     rotation_rows: NDArray[np.intp]
+    six: tuple[bool, ...]
+
+    def residuals(self, model: pin.Model, data: pin.Data, Q: FloatArray) -> FloatArray:
+        """(k, m) the closures' residual at each configuration of ``Q`` (k, nq).
+
+        ``data`` is left with the kinematics of the last one (forward kinematics, the
+        closure frames placed). The rotation gap ``R_a log3(R_a^T R_b)`` is computed as
+        ``log3(R_b R_a^T)``, the same vector.
+        """
+        k = len(Q)
+        if not self.names:
+            for q in Q:
+                pin.forwardKinematics(model, data, q)
+            return np.empty((k, 0))
+        place, fa, fb = pin.updateFramePlacement, self.fa, self.fb
+        if not self.rotations:  # the rows are the position gaps, in order
+            ta: list[FloatArray] = []
+            tb: list[FloatArray] = []
+            for q in Q:
+                pin.forwardKinematics(model, data, q)
+                ta += [place(model, data, f).translation for f in fa]
+                tb += [place(model, data, f).translation for f in fb]
+            return cast("FloatArray", (np.array(tb) - np.array(ta)).reshape(k, -1))
+        six = self.six
+        parts: list[FloatArray] = []
+        for q in Q:
+            pin.forwardKinematics(model, data, q)
+            for a, b, rotation in zip(fa, fb, six, strict=True):
+                Ma, Mb = place(model, data, a), place(model, data, b)
+                parts.append(Mb.translation - Ma.translation)
+                if rotation:
+                    parts.append(pin.log3((Mb * Ma.inverse()).rotation))
+        return cast("FloatArray", np.concatenate(parts).reshape(k, -1))
+
+    def jacobians(self, model: pin.Model, data: pin.Data, Q: FloatArray,
+                  columns: NDArray[np.intp] | None = None) -> FloatArray:
+        """(k, m, nv) the Jacobians of :meth:`residuals` at each configuration of ``Q``.
+
+        ``data`` is left with the joint Jacobians (and kinematics) of the last one; only
+        the velocities ``columns`` (k, m, columns.size) if given.
+        """
+        k, nc = len(Q), len(self.names)
+        cols = np.arange(model.nv) if columns is None else columns
+        if not nc:
+            return np.zeros((k, 0, cols.size))
+        frame_jacobian, lwa = pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+        frames = self.fb + self.fa
+        Js: list[FloatArray] = []
+        for q in Q:
+            pin.computeJointJacobians(model, data, q)  # and the forward kinematics
+            Js += [frame_jacobian(model, data, f, lwa) for f in frames]
+        J = np.array(Js).reshape(k, 2, 6 * nc, model.nv)
+        return cast("FloatArray", (J[:, 0] - J[:, 1])[:, self.rows[:, None], cols])
 
 
 def loops(robot: Robot) -> Loops:
@@ -62,49 +118,10 @@ def loops(robot: Robot) -> Loops:
                 tuple(robot.frame_id(b, "closure") for _, b, _ in pairs),
                 tuple(k for k, (_, _, kind) in enumerate(pairs) if kind != "3d"),
                 np.array(rows, dtype=np.intp), np.array(pos, dtype=np.intp).reshape(-1, 3),
-                np.array(rot, dtype=np.intp).reshape(-1, 3))
+                np.array(rot, dtype=np.intp).reshape(-1, 3),
+                tuple(kind != "3d" for _, _, kind in pairs))
     robot.cache["closure rows"] = out
     return out
-
-
-def closure_residual(robot: Robot, data: pin.Data, q: FloatArray) -> FloatArray:
-    """(m,) the closures' residual at ``q``; ``data`` is left with the kinematics of ``q``.
-
-    Args:
-        robot: the robot.
-        data: Pinocchio data (filled: forward kinematics, the closure frames placed).
-        q: (nq,) configuration.
-    """
-    model = robot.model
-    lp = loops(robot)
-    pin.forwardKinematics(model, data, q)
-    r = np.empty(lp.rows.size)
-    if not lp.names:
-        return r
-    Ma = [pin.updateFramePlacement(model, data, f) for f in lp.fa]
-    Mb = [pin.updateFramePlacement(model, data, f) for f in lp.fb]
-    r[lp.position_rows] = (np.array([M.translation for M in Mb])
-                           - np.array([M.translation for M in Ma]))
-    for i, k in enumerate(lp.rotations):
-        Ra = Ma[k].rotation
-        r[lp.rotation_rows[i]] = Ra @ pin.log3(Ra.T @ Mb[k].rotation)
-    return r
-
-
-def closure_jacobian(robot: Robot, data: pin.Data) -> FloatArray:
-    """(m, nv) the Jacobian of :func:`closure_residual` where it was last evaluated.
-
-    That is the configuration whose kinematics ``data`` holds; ``data.J`` is left filled.
-    """
-    model = robot.model
-    lp = loops(robot)
-    pin.computeJointJacobians(model, data)  # from the forward kinematics in data
-    if not lp.names:
-        return np.zeros((0, model.nv))
-    lwa = pin.LOCAL_WORLD_ALIGNED
-    Ja = np.array([pin.getFrameJacobian(model, data, f, lwa) for f in lp.fa])
-    Jb = np.array([pin.getFrameJacobian(model, data, f, lwa) for f in lp.fb])
-    return cast("FloatArray", (Jb - Ja).reshape(6 * len(lp.names), model.nv)[lp.rows])
 
 
 def closure_gaps(robot: Robot, r: FloatArray) -> list[tuple[str, float, float]]:

@@ -9,20 +9,20 @@ remaining gap is checked; a closure that cannot be closed is an error naming the
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgesv
 
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
-from pinflex.robot.closure import closure_gaps, closure_jacobian, closure_residual, loops
+from pinflex.robot.closure import closure_gaps, loops
 from pinflex.robot.kinematics import scratch_data
 from pinflex.robot.limits import warn_outside_limits
+from pinflex.robot.newton import Problem, newton_many
 from pinflex.robot.robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -158,41 +158,60 @@ def residual(robot: Robot, data: pin.Data, q: FloatArray, with_jac: bool = True,
         residual (m,), Jacobian (m, nv) or None, and per closure (name, position gap [m],
         rotation gap [rad]).
     """
-    r = _residual(robot, data, q, target)
-    J = _jacobian(robot, data, target) if with_jac else None
+    Q = np.asarray(q, dtype=float)[None]
+    targets = None if target is None else [target]
+    r = _residuals(robot, data, Q, targets)[0]
+    J = _jacobians(robot, data, Q, targets)[0] if with_jac else None
     return r, J, _gaps(robot, r, target)
 
 
-def _residual(robot: Robot, data: pin.Data, q: FloatArray, target: Target | None
-              ) -> FloatArray:
-    """(m,) the residual at ``q`` (``data`` is left with the kinematics of ``q``)."""
-    rc = closure_residual(robot, data, q)
-    if target is None:
+def _residuals(robot: Robot, data: pin.Data, Q: FloatArray,
+               targets: Sequence[Target] | None) -> FloatArray:
+    """(k, m) the residual at each configuration of ``Q`` (k, nq).
+
+    ``targets[i]`` is configuration i's target (the same frame and keys for all), or None.
+    """
+    model = robot.model
+    rc = loops(robot).residuals(model, data, Q)
+    if targets is None:
         return rc
-    fid = robot.frame_id(target.frame, "target")
-    M = pin.updateFramePlacement(robot.model, data, fid)
-    rpy = pin.rpy.matrixToRpy(M.rotation)
-    e = []
-    for k, key in enumerate(TARGET_KEYS):
-        if key in target.values:
-            v = float(target.values[key])
-            e.append(M.translation[k] - v if k < 3
-                     else float(np.angle(np.exp(1j * (rpy[k - 3] - v)))))
-    return np.concatenate([rc, np.array(e)])
+    fid = robot.frame_id(targets[0].frame, "target")
+    rows = []
+    for q, target in zip(Q, targets, strict=True):
+        pin.forwardKinematics(model, data, q)
+        M = pin.updateFramePlacement(model, data, fid)
+        rpy = pin.rpy.matrixToRpy(M.rotation)
+        for k, key in enumerate(TARGET_KEYS):
+            if key in target.values:
+                v = float(target.values[key])
+                rows.append(M.translation[k] - v if k < 3
+                            else float(np.angle(np.exp(1j * (rpy[k - 3] - v)))))
+    return np.hstack([rc, np.array(rows).reshape(len(Q), -1)])
 
 
-def _jacobian(robot: Robot, data: pin.Data, target: Target | None) -> FloatArray:
-    """(m, nv) the Jacobian of the residual last evaluated (the kinematics in ``data``)."""
-    Jc = closure_jacobian(robot, data)
-    if target is None:
+def _jacobians(robot: Robot, data: pin.Data, Q: FloatArray,
+               targets: Sequence[Target] | None, columns: NDArray[np.intp] | None = None
+               ) -> FloatArray:
+    """(k, m, nv) the Jacobian of :func:`_residuals` at each configuration of ``Q``.
+
+    Only the velocities ``columns`` (k, m, columns.size) if given.
+    """
+    model = robot.model
+    Jc = loops(robot).jacobians(model, data, Q, columns)
+    if targets is None:
         return Jc
+    target = targets[0]  # the rows depend on its frame and keys only
+    cols = slice(None) if columns is None else columns
     fid = robot.frame_id(target.frame, "target")
-    J = pin.getFrameJacobian(robot.model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-    rpy = pin.rpy.matrixToRpy(data.oMf[fid].rotation)
-    Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
-    rows = [(J[k] if k < 3 else Einv[k - 3] @ J[3:])[None, :]
-            for k, key in enumerate(TARGET_KEYS) if key in target.values]
-    return np.vstack([Jc, *rows])
+    rows = []
+    for q in Q:
+        pin.computeJointJacobians(model, data, q)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, cols]
+        rpy = pin.rpy.matrixToRpy(pin.updateFramePlacement(model, data, fid).rotation)
+        Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
+        rows += [J[k] if k < 3 else Einv[k - 3] @ J[3:]
+                 for k, key in enumerate(TARGET_KEYS) if key in target.values]
+    return np.concatenate([Jc, np.array(rows).reshape(len(Q), -1, Jc.shape[2])], axis=1)
 
 
 def _gaps(robot: Robot, r: FloatArray, target: Target | None
@@ -225,9 +244,77 @@ def solve_pose(
         max_iter: Newton iterations.
 
     Raises:
+        ConfigError: an unknown pose name or joint, or a value that is not a number.
         ClosureError: a loop does not close, or a target cannot be reached; names the
             pair (or target component) and the remaining gap.
     """
+    got = solve_poses(robot, [pose], [q0], max_iter)[0]
+    if isinstance(got, Exception):
+        raise got
+    return got
+
+
+def solve_poses(
+    robot: Robot,
+    poses: Sequence[str | Mapping[str, float] | Target | None],
+    q0: Sequence[FloatArray | None] | None = None,
+    max_iter: int = 200,
+) -> list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError]:
+    """:func:`solve_pose` of each pose, their loops closed together.
+
+    The poses' Newton iterations share their arithmetic (:mod:`pinflex.robot.newton`):
+    each pose's configuration is the one :func:`solve_pose` finds for it alone, bit for
+    bit, whatever the other poses are.
+
+    Args:
+        robot: the robot.
+        poses: as :func:`solve_pose`'s ``pose``, one per pose.
+        q0: a starting configuration per pose (None: the URDF zero configuration).
+        max_iter: Newton iterations.
+
+    Returns:
+        Per pose, in order, its :class:`Pose` or the error :func:`solve_pose` would
+        raise for it.
+    """
+    out: list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError | None] = \
+        [None] * len(poses)
+    Kind = tuple[str, tuple[str, ...]] | None  # the target's frame and keys, or none
+    groups: dict[Kind, list[tuple[int, str, dict[str, float], FloatArray, Target | None]]] = {}
+    held_of: dict[Kind, NDArray[np.bool_]] = {}
+    for i, pose in enumerate(poses):
+        try:
+            name, vals, q, held, target = _start(robot, pose,
+                                                 None if q0 is None else q0[i])
+        except ConfigError as exc:
+            out[i] = exc
+            continue
+        kind = None if target is None else (
+            target.frame, tuple(k for k in TARGET_KEYS if k in target.values))
+        groups.setdefault(kind, []).append((i, name, vals, q, target))
+        held_of[kind] = held
+    data = scratch_data(robot)
+    scale = _scale(robot, data)
+    for kind, members in groups.items():
+        targets = None if kind is None else [cast("Target", m[4]) for m in members]
+        Q, R, failed = newton_many(
+            _problem(robot, data, scale, targets, held_of[kind], max_iter),
+            np.array([m[3] for m in members]))
+        for (i, name, vals, _, target), q, r, singular in zip(members, Q, R, failed,
+                                                              strict=True):
+            if singular is not None:
+                out[i] = singular
+                continue
+            try:
+                out[i] = _finish(robot, name, vals, q.copy(), r, target, scale)
+            except ClosureError as err:
+                out[i] = err
+    return cast("list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError]", out)
+
+
+def _start(robot: Robot, pose: str | Mapping[str, float] | Target | None,
+           q0: FloatArray | None
+           ) -> tuple[str, dict[str, float], FloatArray, NDArray[np.bool_], Target | None]:
+    """A pose's name, actuated values, starting configuration, held velocities, target."""
     model = robot.model
     name, vals = pose_values(robot, pose)
     q = pin.neutral(model) if q0 is None else np.array(q0, dtype=float)
@@ -245,10 +332,45 @@ def solve_pose(
         else:
             q[iq : iq + nq] = neutral[iq : iq + nq]
         held[iv : iv + nv] = True
-    data = scratch_data(robot)
-    scale = _scale(robot, data)
-    w = _weights(robot, scale, target)
-    q, r = _newton(robot, data, q, np.flatnonzero(~held), w, scale, target, max_iter)
+    return name, vals, q, held, target
+
+
+def _problem(robot: Robot, data: pin.Data, scale: float, targets: list[Target] | None,
+             held: NDArray[np.bool_], max_iter: int) -> Problem:
+    """The closure Newton of the poses of one kind.
+
+    ``targets``: one per pose (the same frame and keys), or None (no target).
+    """
+    model = robot.model
+    free = np.flatnonzero(~held)
+    lp = loops(robot)
+
+    def residuals(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        if targets is None:
+            return lp.residuals(model, data, Q)
+        return _residuals(robot, data, Q, [targets[i] for i in index])
+
+    def jacobians(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        if targets is None:
+            return lp.jacobians(model, data, Q, free)
+        return _jacobians(robot, data, Q, [targets[i] for i in index], free)
+
+    def step(Q: FloatArray, DV: FloatArray) -> FloatArray:
+        dv = np.zeros((len(Q), model.nv))
+        dv[:, free] = DV
+        return np.array([pin.integrate(model, q, v) for q, v in zip(Q, dv, strict=True)]
+                        ).reshape(Q.shape)
+
+    # converged when every residual, rotations times the robot's size [m], is tiny
+    return Problem(residuals, jacobians, step,
+                   _weights(robot, scale, None if targets is None else targets[0]),
+                   1e-12 * max(1.0, scale), max_iter)
+
+
+def _finish(robot: Robot, name: str, vals: dict[str, float], q: FloatArray, r: FloatArray,
+            target: Target | None, scale: float) -> Pose:
+    """The pose of the Newton's last ``q`` and residual ``r``, its gaps checked."""
+    model = robot.model
     gaps = _gaps(robot, r, target)
     # gaps compared in metres: a rotation gap [rad] times the robot's size [m]
     worst = max(gaps, key=lambda g: max(g[1], scale * g[2]), default=("", 0.0, 0.0))
@@ -271,62 +393,6 @@ def solve_pose(
                         else float(q[j.idx_q]))
     warn_outside_limits(robot, q, name)
     return Pose(name, q, {k: float(v) for k, v in vals.items()}, gap)
-
-
-def _newton(robot: Robot, data: pin.Data, q: FloatArray, free: NDArray[np.intp],
-            w: FloatArray, scale: float, target: Target | None, max_iter: int
-            ) -> tuple[FloatArray, FloatArray]:
-    """Damped Newton (Levenberg-Marquardt) on the weighted residual ``w r``.
-
-    Over the velocities ``free``, from ``q``; returns the last configuration and its
-    residual.
-    """
-    model = robot.model
-    lam = 1e-6
-    r = _residual(robot, data, q, target)
-    wr = w * r
-    cost = float(np.add.reduce(wr * wr))
-    tol = 1e-12 * max(1.0, scale)
-    for _ in range(max_iter):
-        # converged when every residual, rotations times the robot's size [m], is tiny
-        if r.size == 0 or np.maximum.reduce(np.abs(wr)) < tol:
-            break
-        J = _jacobian(robot, data, target)  # at q: data holds its kinematics
-        Jf = w[:, None] * J[:, free]
-        g = Jf.T @ wr
-        H = Jf.T @ Jf
-        damping = 1.0 + H.diagonal()  # Marquardt's: I + diag(H), on the diagonal
-        while True:
-            A = H.copy()
-            A.flat[:: A.shape[0] + 1] += lam * damping
-            dv = np.zeros(model.nv)
-            dv[free] = -_solve(A, g)
-            qn = pin.integrate(model, q, dv)
-            rn = _residual(robot, data, qn, target)
-            wrn = w * rn
-            cn = float(np.add.reduce(wrn * wrn))
-            if cn < cost:
-                q, r, wr, cost = qn, rn, wrn, cn
-                lam = max(lam / 10.0, 1e-12)
-                break
-            lam *= 10.0
-            if lam > 1e12:
-                break
-        if lam > 1e12:
-            break
-    return q, r
-
-
-def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
-    """``A^-1 b`` by LAPACK's LU (dgesv, as ``np.linalg.solve``, without its checks).
-
-    1 us against 6 us for a small system; a singular ``A`` raises as numpy does.
-    """
-    if A.size:
-        _, _, x, info = dgesv(A, b)
-        if info == 0:
-            return cast("FloatArray", x)
-    return cast("FloatArray", np.linalg.solve(A, b))  # empty, or singular: numpy raises
 
 
 def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatArray:

@@ -1,0 +1,182 @@
+"""A damped Newton (Levenberg-Marquardt) run on many configurations at once.
+
+Each configuration (a row of ``Q``) has its own damping, steps and stopping, exactly as
+if it were solved alone; only the arithmetic is shared: the residuals and Jacobians of
+the configurations still iterating come from one call each, and the normal equations
+are formed by numpy's stacked ``matmul``, which runs the same kernel on each matrix of
+the stack. A configuration's answer is therefore the same, bit for bit, alone or in a
+batch, and does not depend on the others. A map closes the loops of its poses this way
+(:func:`pinflex.robot.pose.solve_poses`); one pose is a batch of one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg.lapack import dgesv
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What the configurations of a batch share.
+
+    Attributes:
+        residuals: ``(Q, index)`` -> (k, m) residuals at each configuration of ``Q``
+            (k, nq); ``index`` (k,) says which configurations of the batch they are.
+        jacobians: ``(Q, index)`` -> (k, m, nf) their Jacobians over the velocities solved
+            for (the others are held).
+        step: ``(Q, DV)`` with ``DV`` (k, nf) -> (k, nq) the configurations moved by
+            ``DV`` (the held velocities 0).
+        w: (m,) weights of the residual rows (the cost is ``|w r|^2``).
+        tol: converged when every ``|w r|`` is below it.
+        max_iter: Jacobians per configuration at most.
+    """
+
+    residuals: Callable[[FloatArray, NDArray[np.intp]], FloatArray]
+    jacobians: Callable[[FloatArray, NDArray[np.intp]], FloatArray]
+    step: Callable[[FloatArray, FloatArray], FloatArray]
+    w: FloatArray
+    tol: float
+    max_iter: int
+
+
+def newton_many(problem: Problem, Q0: FloatArray
+                ) -> tuple[FloatArray, FloatArray, list[np.linalg.LinAlgError | None]]:
+    """Close each configuration of ``Q0`` (k, nq) by the damped Newton of ``problem``.
+
+    Marquardt's damping ``lam (1 + diag H)`` on the Gauss-Newton matrix ``H``; ``lam``
+    starts at 1e-6, is divided by 10 after a step that lowers the cost (down to 1e-12)
+    and multiplied by 10 after one that does not; a configuration stops when converged,
+    after ``max_iter`` Jacobians, or when ``lam`` passes 1e12 (no step lowers its cost).
+
+    Returns:
+        The last configurations (k, nq), their residuals (k, m), and per configuration
+        the singular-matrix error that stopped it, or None (its row then holds where it
+        stopped).
+    """
+    p = problem
+    Q = np.array(Q0, dtype=float)
+    k = Q.shape[0]
+    at = np.arange(k)  # the configurations still iterating: rows ``at`` of Q and R
+    R = p.residuals(Q, at)
+    failed: list[np.linalg.LinAlgError | None] = [None] * k
+    if R.shape[1] == 0:
+        return Q, R, failed
+    w, w_rows = p.w, p.w[:, None]
+    Qa, Ra = Q, R  # theirs, compacted
+    WR = w * Ra
+    cost = np.add.reduce(WR * WR, axis=1)
+    lam = np.full(k, 1e-6)
+    count = 0  # Jacobians so far (the same for every configuration still iterating)
+    while True:
+        going = np.maximum.reduce(np.abs(WR), axis=1) >= p.tol
+        if count >= p.max_iter:
+            going[:] = False
+        if not going.all():  # some stop: their rows are final
+            Q[at], R[at] = Qa, Ra
+            at = at[going]
+            Qa, Ra, WR, cost, lam = _rows(going, Qa, Ra, WR, cost, lam)
+            if not at.size:
+                return Q, R, failed
+        J = p.jacobians(Qa, at)  # (a, m, nf)
+        count += 1
+        nf = J.shape[2]
+        # [w J_free | w r]^T [w J_free | w r]: H = J^T J and G = J^T r by one symmetric
+        # product per configuration (BLAS syrk, which packs its operands: the same result
+        # wherever a configuration's rows are in memory; the gemv of J^T r is not)
+        Jr = np.empty((at.size, J.shape[1], nf + 1))
+        np.multiply(w_rows, J, out=Jr[:, :, :nf])
+        Jr[:, :, nf] = WR
+        HG = np.matmul(Jr.transpose(0, 2, 1), Jr)
+        H, G = HG[:, :nf, :nf], HG[:, :nf, nf]
+        DV = np.empty((at.size, nf))
+        singular = _steps(H.copy(), G, lam, DV, range(at.size))
+        for i, exc in singular:  # this configuration only: it stops
+            failed[at[i]], lam[i] = exc, np.inf
+        if singular:
+            trying = np.flatnonzero(np.isfinite(lam))
+            Qn = p.step(Qa[trying], DV[trying])
+            Rn = p.residuals(Qn, at[trying])
+        else:
+            trying = None  # all
+            Qn = p.step(Qa, DV)
+            Rn = p.residuals(Qn, at)
+        WRn = w * Rn
+        cn = np.add.reduce(WRn * WRn, axis=1)
+        if trying is None:
+            better = cn < cost
+            if better.all():  # the usual case: every step lowers its cost
+                Qa, Ra, WR, cost = Qn, Rn, WRn, cn
+                lam = np.maximum(lam / 10.0, 1e-12)
+                continue
+            trying = np.arange(at.size)
+        else:
+            better = cn < cost[trying]
+        while trying.size:  # some steps did not lower their cost: damped more, again
+            took = trying[better]
+            Qa[took], Ra[took], WR[took], cost[took] = Qn[better], Rn[better], \
+                WRn[better], cn[better]
+            lam[took] = np.maximum(lam[took] / 10.0, 1e-12)
+            lam[trying[~better]] *= 10.0
+            trying = trying[~better & (lam[trying] <= 1e12)]
+            if not trying.size:
+                break
+            for i, exc in _steps(H[trying], G, lam[trying], DV, trying):
+                failed[at[i]], lam[i] = exc, np.inf
+            trying = trying[np.isfinite(lam[trying])]
+            if not trying.size:
+                break
+            Qn = p.step(Qa[trying], DV[trying])
+            Rn = p.residuals(Qn, at[trying])
+            WRn = w * Rn
+            cn = np.add.reduce(WRn * WRn, axis=1)
+            better = cn < cost[trying]
+        stuck = lam > 1e12  # no step lowers its cost (or a singular matrix): it stops
+        if stuck.any():
+            Q[at], R[at] = Qa, Ra
+            at = at[~stuck]
+            Qa, Ra, WR, cost, lam = _rows(~stuck, Qa, Ra, WR, cost, lam)
+            if not at.size:
+                return Q, R, failed
+
+
+def _steps(A: FloatArray, G: FloatArray, lam: FloatArray, DV: FloatArray,
+           rows: Iterable[int]) -> list[tuple[int, np.linalg.LinAlgError]]:
+    """The damped steps ``DV[i] = -(H + lam (1 + diag H))^-1 G[i]`` of the ``rows``.
+
+    ``A`` (r, nf, nf) holds the rows' ``H`` (a copy: damped in place), ``lam`` (r,) their
+    damping. Returns the rows whose matrix is singular, with the error.
+    """
+    n = A.shape[1]
+    d = A.reshape(A.shape[0], -1)[:, :: n + 1]  # a view: A is contiguous
+    d += lam[:, None] * (1.0 + d)
+    singular = []
+    for t, i in enumerate(rows):
+        try:
+            DV[i] = -_solve(A[t], G[i])
+        except np.linalg.LinAlgError as exc:
+            singular.append((i, exc))
+    return singular
+
+
+def _rows(keep: NDArray[np.bool_], *arrays: FloatArray) -> tuple[FloatArray, ...]:
+    """The rows ``keep`` of each array."""
+    return tuple(x[keep] for x in arrays)
+
+
+def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
+    """``A^-1 b`` by LAPACK's LU (dgesv, as ``np.linalg.solve``, without its checks).
+
+    1 us against 6 us for a small system; a singular ``A`` raises as numpy does.
+    """
+    if A.size:
+        _, _, x, info = dgesv(A, b)
+        if info == 0:
+            return cast("FloatArray", x)
+    return cast("FloatArray", np.linalg.solve(A, b))  # empty, or singular: numpy raises

@@ -1,0 +1,226 @@
+"""The closure Newton of many poses at once gives each pose its own answer, bit for bit.
+
+``newton_many`` runs the damped Newton of every configuration of a batch together
+(:mod:`pinflex.robot.newton`); ``solve_poses`` closes a map chunk's loops with it. The
+reference of these tests is the configuration solved alone (a batch of one, the path of
+``pinflex.solve_pose``, itself checked against a stored reference and closed forms in
+tests/test_pose_reference.py and tests/test_pinocchio.py): a configuration's answer must
+not change with the batch it is in, nor with where its rows sit in memory.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import THIRD_PARTY, require
+from numpy.typing import NDArray
+from test_third_party import write_flex
+
+import pinflex
+import pinflex.robot.newton as newton_module
+from pinflex.errors import ClosureError, ConfigError
+from pinflex.robot.newton import Problem, newton_many
+from pinflex.robot.pose import Pose, Target, pose_values, solve_pose, solve_poses
+
+FloatArray = NDArray[np.float64]
+
+
+# ----------------------------------------------------------------------------- newton_many
+
+
+def _rosenbrock(scale: float = 10.0) -> Problem:
+    """Rosenbrock's function as least squares, r = [s (q1 - q0^2), 1 - q0]: minimum (1, 1).
+
+    From (-1.2, 1), Gauss-Newton steps often raise the cost: the damping is raised and
+    the step tried again (the path a rejected step takes).
+    """
+    def residuals(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        return np.stack([scale * (Q[:, 1] - Q[:, 0] ** 2), 1.0 - Q[:, 0]], axis=1)
+
+    def jacobians(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        J = np.zeros((len(Q), 2, 2))
+        J[:, 0, 0], J[:, 0, 1], J[:, 1, 0] = -2.0 * scale * Q[:, 0], scale, -1.0
+        return J
+
+    return Problem(residuals, jacobians, lambda Q, DV: Q + DV, np.ones(2), 1e-12, 200)
+
+
+STARTS = np.array([[-1.2, 1.0], [0.5, 0.5], [2.0, -3.0], [1.0, 1.0], [-0.3, 4.0],
+                   [3.0, 9.0], [0.0, 0.0]])
+
+
+def _alone(problem: Problem, Q0: FloatArray) -> tuple[FloatArray, FloatArray, list[object]]:
+    got = [newton_many(problem, q[None]) for q in Q0]
+    return (np.vstack([g[0] for g in got]), np.vstack([g[1] for g in got]),
+            [g[2][0] for g in got])
+
+
+def test_a_batch_gives_each_configuration_its_answer_alone() -> None:
+    p = _rosenbrock()
+    Q, R, failed = newton_many(p, STARTS)
+    Qa, Ra, fa = _alone(p, STARTS)
+    np.testing.assert_array_equal(Q, Qa)
+    np.testing.assert_array_equal(R, Ra)
+    assert failed == fa == [None] * len(STARTS)
+    # Rosenbrock's minimum (1, 1), closed form
+    np.testing.assert_allclose(Q, 1.0, atol=1e-9)
+
+
+def test_rejected_steps_are_taken_again_more_damped() -> None:
+    # Counting the residual evaluations: more than one per Jacobian means some step was
+    # rejected and tried again; the batch then still gives each its own answer.
+    calls = {"r": 0, "J": 0}
+    p = _rosenbrock()
+
+    def residuals(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        calls["r"] += len(Q)
+        return p.residuals(Q, index)
+
+    def jacobians(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:
+        calls["J"] += len(Q)
+        return p.jacobians(Q, index)
+
+    counted = Problem(residuals, jacobians, p.step, p.w, p.tol, p.max_iter)
+    Q = newton_many(counted, STARTS[:1])[0]
+    assert calls["r"] > calls["J"] + 1
+    np.testing.assert_array_equal(Q, newton_many(p, STARTS)[0][:1])
+
+
+def test_the_order_and_neighbours_of_a_batch_do_not_matter() -> None:
+    p = _rosenbrock()
+    rng = np.random.default_rng(3)
+    ref = newton_many(p, STARTS)[0]
+    for _ in range(5):
+        order = rng.permutation(len(STARTS))
+        extra = rng.uniform(-3, 3, (4, 2))
+        Q = newton_many(p, np.vstack([extra, STARTS[order]]))[0][4:]
+        np.testing.assert_array_equal(Q, ref[order])
+
+
+def test_max_iter_bounds_the_jacobians() -> None:
+    p = _rosenbrock()
+    few = Problem(p.residuals, p.jacobians, p.step, p.w, p.tol, 2)
+    Q, _, _ = newton_many(few, STARTS[:1])
+    assert np.abs(Q - 1.0).max() > 1e-3  # two iterations do not reach (1, 1) from (-1.2, 1)
+    np.testing.assert_array_equal(Q, newton_many(few, STARTS)[0][:1])
+
+
+def test_a_singular_step_stops_that_configuration_only(monkeypatch: pytest.MonkeyPatch
+                                                       ) -> None:
+    # A matrix made singular (LAPACK's error) for the one start whose Gauss-Newton matrix
+    # is large (J00 = -20 q0 = -600): it stops where it was, with the error; the others
+    # are solved as alone.
+    real = newton_module._solve
+
+    def singular_when_large(A: FloatArray, b: FloatArray) -> FloatArray:
+        if A[0, 0] > 1e5:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real(A, b)
+
+    monkeypatch.setattr(newton_module, "_solve", singular_when_large)
+    p = _rosenbrock()
+    starts = np.vstack([STARTS[:3], [[30.0, 900.0]], STARTS[3:]])
+    Q, R, failed = newton_many(p, starts)
+    assert isinstance(failed[3], np.linalg.LinAlgError)
+    assert [f is None for f in failed] == [True] * 3 + [False] + [True] * (len(STARTS) - 3)
+    np.testing.assert_array_equal(Q[3], starts[3])
+    Qa, Ra, fa = _alone(p, starts)
+    np.testing.assert_array_equal(Q, Qa)
+    np.testing.assert_array_equal(R, Ra)
+
+
+def test_no_residual_rows_is_closed_at_once() -> None:
+    p = Problem(lambda Q, i: np.zeros((len(Q), 0)), lambda Q, i: np.zeros((len(Q), 0, 2)),
+                lambda Q, DV: Q + DV, np.ones(0), 1e-12, 200)
+    Q, R, failed = newton_many(p, STARTS)
+    np.testing.assert_array_equal(Q, STARTS)
+    assert R.shape == (len(STARTS), 0) and failed == [None] * len(STARTS)
+
+
+# ----------------------------------------------------------------------------- solve_poses
+
+
+def _poses(robot: pinflex.Robot, k: int, spread: float) -> list[dict[str, float]]:
+    """``k`` poses about the default one, each actuated joint moved by up to ``spread``."""
+    base = pose_values(robot, None)[1]
+    rng = np.random.default_rng(11)
+    return [{j: base.get(j, 0.0) + float(rng.uniform(-spread, spread)) for j in robot.actuated}
+            for _ in range(k)]
+
+
+def _same(a: Pose | Exception, b: Pose | Exception) -> None:
+    if isinstance(a, Exception) or isinstance(b, Exception):
+        assert type(a) is type(b) and str(a) == str(b)
+        return
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.gap == b.gap and a.actuated == b.actuated and a.name == b.name
+
+
+def _solved_alone(robot: pinflex.Robot, pose: object) -> Pose | Exception:
+    try:
+        return solve_pose(robot, pose)  # type: ignore[arg-type]
+    except (ClosureError, ConfigError) as exc:
+        return exc
+
+
+@pytest.mark.parametrize("name, spread", [("fivebar", 0.15), ("stewart", 0.03),
+                                          ("2prrr", 0.05), ("3t1r", 0.02), ("ur5flex", 0.3)])
+def test_solve_poses_is_solve_pose_bit_for_bit(name: str, spread: float) -> None:
+    robot = pinflex.load(name)
+    poses = _poses(robot, 12, spread)
+    together = solve_poses(robot, poses)
+    for pose, got in zip(poses, together, strict=True):
+        _same(got, _solved_alone(robot, pose))
+    # in other company and order
+    again = solve_poses(robot, poses[::-1][:5] + _poses(robot, 3, 2 * spread))
+    for pose, got in zip(poses[::-1][:5], again[:5], strict=True):
+        _same(got, _solved_alone(robot, pose))
+
+
+@pytest.mark.parametrize("name", ["robot_delta", "5bar_linkage", "5bar_linkage_iso3d"])
+def test_models_of_others_bit_for_bit(name: str, tmp_path: Path) -> None:
+    # the Gepetto collection's models as they are, with our flex.toml
+    src = require(THIRD_PARTY) / name
+    for f in ("robot.urdf", "robot.yaml"):
+        shutil.copy(src / f, tmp_path / f)
+    robot = pinflex.load(write_flex(tmp_path / "flex.toml", name).parent)
+    poses = _poses(robot, 6, 0.1)
+    for pose, got in zip(poses, solve_poses(robot, poses), strict=True):
+        _same(got, _solved_alone(robot, pose))
+
+
+def test_targets_of_one_frame_keep_their_own_values() -> None:
+    # Poses with the same target keys share one Newton: each keeps its own values.
+    robot = pinflex.load("2prrr")
+    targets: list[object] = [Target("platform", {"x": x, "y": y})
+                             for x, y in [(-0.2, 1.2), (0.2, 1.2), (0.0, 1.0), (0.0, 3.0)]]
+    targets += [Target("platform", {"y": 1.1}), {"mot1": 0.01}, None, "nowhere"]
+    together = solve_poses(robot, targets)  # type: ignore[arg-type]
+    for pose, got in zip(targets, together, strict=True):
+        _same(got, _solved_alone(robot, pose))
+    assert isinstance(together[3], ClosureError) and "cannot be reached" in str(together[3])
+    assert isinstance(together[-1], ConfigError) and "'nowhere'" in str(together[-1])
+    x0 = together[0]
+    assert isinstance(x0, Pose)
+    assert x0.actuated != together[1].actuated  # type: ignore[union-attr]
+
+
+def test_a_pose_that_does_not_close_fails_alone() -> None:
+    robot = pinflex.load("stewart")
+    poses = [{"mot_1": 0.01}, {"mot_1": 2.0}, {"mot_2": -0.01}]  # a leg 2 m longer
+    got = solve_poses(robot, poses)
+    assert isinstance(got[1], ClosureError) and "does not close" in str(got[1])
+    for pose, g in zip(poses, got, strict=True):
+        _same(g, _solved_alone(robot, pose))
+
+
+def test_warm_starts_are_per_pose() -> None:
+    robot = pinflex.load("fivebar")
+    poses = _poses(robot, 4, 0.1)
+    q0 = [solve_pose(robot, p).q + 1e-3 for p in poses]
+    for pose, start, got in zip(poses, q0, solve_poses(robot, poses, q0), strict=True):
+        _same(got, solve_pose(robot, pose, q0=start))
+
