@@ -289,8 +289,8 @@ def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, n, opts)
-    names = ("loop closure (together)", "structure at the pose", "sized trial", "assembly (together)",
-             "eigensolve", "error bounds (together)")
+    names = ("loop closure (together)", "structure at the pose", "sized trial",
+             "assembly (together)", "eigensolve", "error bounds (together)")
     sums = np.zeros((repeat, len(names)))
     with one_blas_thread():
         for r in range(repeat):

@@ -55,27 +55,27 @@ class Loops:
         """
         k = len(Q)
         if not self.names:
-            for q in Q:
-                pin.forwardKinematics(model, data, q)
+            for i in range(k):  # by index: iterating an array ends in an IndexError
+                pin.forwardKinematics(model, data, Q[i])
             return np.empty((k, 0))
         place, fa, fb = pin.updateFramePlacement, self.fa, self.fb
         if not self.rotations:  # the rows are the position gaps, in order
             ta: list[FloatArray] = []
             tb: list[FloatArray] = []
-            for q in Q:
-                pin.forwardKinematics(model, data, q)
+            for i in range(k):
+                pin.forwardKinematics(model, data, Q[i])
                 ta += [place(model, data, f).translation for f in fa]
                 tb += [place(model, data, f).translation for f in fb]
             return cast("FloatArray", (np.array(tb) - np.array(ta)).reshape(k, -1))
         six = self.six
         parts: list[FloatArray] = []
-        for q in Q:
-            pin.forwardKinematics(model, data, q)
+        for i in range(k):
+            pin.forwardKinematics(model, data, Q[i])
             for a, b, rotation in zip(fa, fb, six, strict=True):
                 Ma, Mb = place(model, data, a), place(model, data, b)
                 parts.append(Mb.translation - Ma.translation)
                 if rotation:
-                    parts.append(pin.log3((Mb * Ma.inverse()).rotation))
+                    parts.append(pin.log3(Mb.rotation @ Ma.rotation.T))
         return cast("FloatArray", np.concatenate(parts).reshape(k, -1))
 
     def jacobians(self, model: pin.Model, data: pin.Data, Q: FloatArray,
@@ -92,8 +92,8 @@ class Loops:
         frame_jacobian, lwa = pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
         frames = self.fb + self.fa
         Js: list[FloatArray] = []
-        for q in Q:
-            pin.computeJointJacobians(model, data, q)  # and the forward kinematics
+        for i in range(k):
+            pin.computeJointJacobians(model, data, Q[i])  # and the forward kinematics
             Js += [frame_jacobian(model, data, f, lwa) for f in frames]
         J = np.array(Js).reshape(k, 2, 6 * nc, model.nv)
         return cast("FloatArray", (J[:, 0] - J[:, 1])[:, self.rows[:, None], cols])

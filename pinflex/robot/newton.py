@@ -69,6 +69,8 @@ def newton_many(problem: Problem, Q0: FloatArray
     if R.shape[1] == 0:
         return Q, R, failed
     w, w_rows = p.w, p.w[:, None]
+    if k == 1:
+        return _newton_one(p, Q, R, w, w_rows)
     Qa, Ra = Q, R  # theirs, compacted
     WR = w * Ra
     cost = np.add.reduce(WR * WR, axis=1)
@@ -84,18 +86,9 @@ def newton_many(problem: Problem, Q0: FloatArray
             Qa, Ra, WR, cost, lam = _rows(going, Qa, Ra, WR, cost, lam)
             if not at.size:
                 return Q, R, failed
-        J = p.jacobians(Qa, at)  # (a, m, nf)
         count += 1
-        nf = J.shape[2]
-        # [w J_free | w r]^T [w J_free | w r]: H = J^T J and G = J^T r by one symmetric
-        # product per configuration (BLAS syrk, which packs its operands: the same result
-        # wherever a configuration's rows are in memory; the gemv of J^T r is not)
-        Jr = np.empty((at.size, J.shape[1], nf + 1))
-        np.multiply(w_rows, J, out=Jr[:, :, :nf])
-        Jr[:, :, nf] = WR
-        HG = np.matmul(Jr.transpose(0, 2, 1), Jr)
-        H, G = HG[:, :nf, :nf], HG[:, :nf, nf]
-        DV = np.empty((at.size, nf))
+        H, G = _normal(p.jacobians(Qa, at), WR, w_rows)
+        DV = np.empty(G.shape)
         singular = _steps(H.copy(), G, lam, DV, range(at.size))
         for i, exc in singular:  # this configuration only: it stops
             failed[at[i]], lam[i] = exc, np.inf
@@ -146,6 +139,65 @@ def newton_many(problem: Problem, Q0: FloatArray
                 return Q, R, failed
 
 
+def _newton_one(p: Problem, Q: FloatArray, R: FloatArray, w: FloatArray,
+                w_rows: FloatArray
+                ) -> tuple[FloatArray, FloatArray, list[np.linalg.LinAlgError | None]]:
+    """:func:`newton_many` of one configuration (``Q`` (1, nq), its residual ``R``).
+
+    The same operations on the same arrays (of one row), without the bookkeeping of a
+    batch: the same answer, bit for bit (tests/test_newton.py).
+    """
+    index = np.zeros(1, dtype=np.intp)
+    WR = w * R
+    cost = np.add.reduce(WR * WR, axis=1)
+    lam = 1e-6
+    for _ in range(p.max_iter):
+        if np.maximum.reduce(np.abs(WR), axis=1)[0] < p.tol:
+            break
+        H, G = _normal(p.jacobians(Q, index), WR, w_rows)
+        while True:
+            A = _damped(H.copy(), lam)
+            try:
+                DV = -_solve(A[0], G[0])[None]
+            except np.linalg.LinAlgError as exc:
+                return Q, R, [exc]
+            Qn = p.step(Q, DV)
+            Rn = p.residuals(Qn, index)
+            WRn = w * Rn
+            cn = np.add.reduce(WRn * WRn, axis=1)
+            if cn[0] < cost[0]:
+                Q, R, WR, cost = Qn, Rn, WRn, cn
+                lam = max(lam / 10.0, 1e-12)
+                break
+            lam *= 10.0
+            if lam > 1e12:  # no step lowers its cost
+                return Q, R, [None]
+    return Q, R, [None]
+
+
+def _normal(J: FloatArray, WR: FloatArray, w_rows: FloatArray
+            ) -> tuple[FloatArray, FloatArray]:
+    """The Gauss-Newton ``H`` (k, nf, nf) and ``G`` (k, nf) of ``J`` (k, m, nf), ``w r``.
+
+    ``[w J | w r]^T [w J | w r]``: H = J^T J and G = J^T r by one symmetric product per
+    configuration (BLAS syrk, which packs its operands: the same result wherever a
+    configuration's rows are in memory; the gemv of J^T r is not).
+    """
+    k, m, nf = J.shape
+    Jr = np.empty((k, m, nf + 1))
+    np.multiply(w_rows, J, out=Jr[:, :, :nf])
+    Jr[:, :, nf] = WR
+    HG = np.matmul(Jr.transpose(0, 2, 1), Jr)
+    return HG[:, :nf, :nf], HG[:, :nf, nf]
+
+
+def _damped(A: FloatArray, lam: FloatArray | float) -> FloatArray:
+    """``A`` (r, n, n), contiguous, with ``lam (1 + diag A)`` added to its diagonal."""
+    d = A.reshape(A.shape[0], -1)[:, :: A.shape[1] + 1]  # a view: A is contiguous
+    d += (lam[:, None] if isinstance(lam, np.ndarray) else lam) * (1.0 + d)
+    return A
+
+
 def _steps(A: FloatArray, G: FloatArray, lam: FloatArray, DV: FloatArray,
            rows: Iterable[int]) -> list[tuple[int, np.linalg.LinAlgError]]:
     """The damped steps ``DV[i] = -(H + lam (1 + diag H))^-1 G[i]`` of the ``rows``.
@@ -153,9 +205,7 @@ def _steps(A: FloatArray, G: FloatArray, lam: FloatArray, DV: FloatArray,
     ``A`` (r, nf, nf) holds the rows' ``H`` (a copy: damped in place), ``lam`` (r,) their
     damping. Returns the rows whose matrix is singular, with the error.
     """
-    n = A.shape[1]
-    d = A.reshape(A.shape[0], -1)[:, :: n + 1]  # a view: A is contiguous
-    d += lam[:, None] * (1.0 + d)
+    _damped(A, lam)
     singular = []
     for t, i in enumerate(rows):
         try:

@@ -177,8 +177,8 @@ def _residuals(robot: Robot, data: pin.Data, Q: FloatArray,
         return rc
     fid = robot.frame_id(targets[0].frame, "target")
     rows = []
-    for q, target in zip(Q, targets, strict=True):
-        pin.forwardKinematics(model, data, q)
+    for i, target in enumerate(targets):
+        pin.forwardKinematics(model, data, Q[i])
         M = pin.updateFramePlacement(model, data, fid)
         rpy = pin.rpy.matrixToRpy(M.rotation)
         for k, key in enumerate(TARGET_KEYS):
@@ -204,8 +204,8 @@ def _jacobians(robot: Robot, data: pin.Data, Q: FloatArray,
     cols = slice(None) if columns is None else columns
     fid = robot.frame_id(target.frame, "target")
     rows = []
-    for q in Q:
-        pin.computeJointJacobians(model, data, q)
+    for i in range(len(Q)):
+        pin.computeJointJacobians(model, data, Q[i])
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, cols]
         rpy = pin.rpy.matrixToRpy(pin.updateFramePlacement(model, data, fid).rotation)
         Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
@@ -299,13 +299,13 @@ def solve_poses(
         Q, R, failed = newton_many(
             _problem(robot, data, scale, targets, held_of[kind], max_iter),
             np.array([m[3] for m in members]))
-        for (i, name, vals, _, target), q, r, singular in zip(members, Q, R, failed,
-                                                              strict=True):
+        for row, (i, name, vals, _, target) in enumerate(members):
+            singular = failed[row]
             if singular is not None:
                 out[i] = singular
                 continue
             try:
-                out[i] = _finish(robot, name, vals, q.copy(), r, target, scale)
+                out[i] = _finish(robot, name, vals, Q[row].copy(), R[row], target, scale)
             except ClosureError as err:
                 out[i] = err
     return cast("list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError]", out)
@@ -358,8 +358,10 @@ def _problem(robot: Robot, data: pin.Data, scale: float, targets: list[Target] |
     def step(Q: FloatArray, DV: FloatArray) -> FloatArray:
         dv = np.zeros((len(Q), model.nv))
         dv[:, free] = DV
-        return np.array([pin.integrate(model, q, v) for q, v in zip(Q, dv, strict=True)]
-                        ).reshape(Q.shape)
+        out = np.empty_like(Q)
+        for i in range(len(Q)):  # by index: iterating an array ends in an IndexError
+            out[i] = pin.integrate(model, Q[i], dv[i])
+        return out
 
     # converged when every residual, rotations times the robot's size [m], is tiny
     return Problem(residuals, jacobians, step,
