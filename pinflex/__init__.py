@@ -1,8 +1,8 @@
 """pinflex: elastodynamics of parallel kinematic machines on Pinocchio.
 
 The pipeline is ``robot = load(dir)`` -> ``result = modes(robot, pose)``; see
-:func:`load`, :func:`modes`, :func:`assemble_at` and :func:`solve_pose`, and
-``docs/layout.md`` for where each concept lives.
+:func:`load`, :func:`modes`, :func:`assemble_at` and :func:`solve_pose` (many poses at
+once: :func:`solve_poses`), and ``docs/layout.md`` for where each concept lives.
 """
 
 __version__ = "0.1.0"
@@ -15,7 +15,7 @@ from pinflex.options import Options
 from pinflex.results import ModalResult
 from pinflex.robot.bundled import bundled_robots
 from pinflex.robot.from_pinocchio import from_pinocchio
-from pinflex.robot.pose import Target, solve_pose
+from pinflex.robot.pose import Target, solve_pose, solve_poses
 from pinflex.robot.robot import Robot, load
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "modes",
     "read_map",
     "solve_pose",
+    "solve_poses",
     "stiffness",
     "stiffness_of",
 ]

@@ -56,7 +56,7 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
     # a map's way (poses assembled together) against one by one, on the same poses, and
     # where its time goes
     assert len(re.findall(r"map stages per pose \[ms\], 32 poses at a time, 6 modes: loop "
-                          r"closure [0-9.]+, .*; total [0-9.]+", out)) == 2
+                          r"closure \(together\) [0-9.]+, .*; total [0-9.]+", out)) == 2
     assert len(re.findall(r"analysed 32 at a time \(Analyzer.modes_many: assembled together\) "
                           r"[0-9.]+ ms a pose, one by one \(Analyzer.modes\) [0-9.]+ ms", out)) == 2
 

@@ -2,8 +2,10 @@
 
 Pinocchio 4.1 has no closure solver, and models are often drawn open at q = 0, so every
 pose is found by a damped Newton (Levenberg-Marquardt) iteration on the closure
-residuals with the actuated joints held, using Pinocchio's frame Jacobians. The
-remaining gap is checked; a closure that cannot be closed is an error naming the pair.
+residuals with the actuated joints held, using Pinocchio's frame Jacobians
+(:mod:`pinflex.robot.newton`; a map's poses are solved together, :func:`solve_poses`,
+each as if alone). The remaining gap is checked; a closure that cannot be closed is an
+error naming the pair.
 """
 
 from __future__ import annotations
