@@ -244,7 +244,7 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, N, opts)  # the Analyzer's first trial (cached)
-    names = ("loop closure (together)", "structure at the pose", "solve_structure", "assembly",
+    names = ("loop closure", "structure at the pose", "solve_structure", "assembly",
              "eigensolve")
     sums = np.zeros((repeat, len(names)))
     dofs = set()
