@@ -130,6 +130,11 @@ def test_a_singular_step_stops_that_configuration_only(monkeypatch: pytest.Monke
     Qa, Ra, fa = _alone(p, starts)
     np.testing.assert_array_equal(Q, Qa)
     np.testing.assert_array_equal(R, Ra)
+    # a batch whose every configuration stops so
+    big = np.array([[30.0, 900.0], [40.0, 1600.0]])
+    Q, _, failed = newton_many(p, big)
+    assert all(isinstance(f, np.linalg.LinAlgError) for f in failed)
+    np.testing.assert_array_equal(Q, big)
 
 
 def test_no_residual_rows_is_closed_at_once() -> None:

@@ -6,7 +6,8 @@ the configurations still iterating come from one call each, and the normal equat
 are formed by numpy's stacked ``matmul``, which runs the same kernel on each matrix of
 the stack. A configuration's answer is therefore the same, bit for bit, alone or in a
 batch, and does not depend on the others. A map closes the loops of its poses this way
-(:func:`pinflex.robot.pose.solve_poses`); one pose is a batch of one.
+(:func:`pinflex.robot.pose.solve_poses`); one configuration runs the same operations
+without the batch's bookkeeping.
 """
 
 from __future__ import annotations
@@ -92,44 +93,9 @@ def newton_many(problem: Problem, Q0: FloatArray
         singular = _steps(H.copy(), G, lam, DV, range(at.size))
         for i, exc in singular:  # this configuration only: it stops
             failed[at[i]], lam[i] = exc, np.inf
-        if singular:
-            trying = np.flatnonzero(np.isfinite(lam))
-            Qn = p.step(Qa[trying], DV[trying])
-            Rn = p.residuals(Qn, at[trying])
-        else:
-            trying = None  # all
-            Qn = p.step(Qa, DV)
-            Rn = p.residuals(Qn, at)
-        WRn = w * Rn
-        cn = np.add.reduce(WRn * WRn, axis=1)
-        if trying is None:
-            better = cn < cost
-            if better.all():  # the usual case: every step lowers its cost
-                Qa, Ra, WR, cost = Qn, Rn, WRn, cn
-                lam = np.maximum(lam / 10.0, 1e-12)
-                continue
-            trying = np.arange(at.size)
-        else:
-            better = cn < cost[trying]
-        while trying.size:  # some steps did not lower their cost: damped more, again
-            took = trying[better]
-            Qa[took], Ra[took], WR[took], cost[took] = Qn[better], Rn[better], \
-                WRn[better], cn[better]
-            lam[took] = np.maximum(lam[took] / 10.0, 1e-12)
-            lam[trying[~better]] *= 10.0
-            trying = trying[~better & (lam[trying] <= 1e12)]
-            if not trying.size:
-                break
-            for i, exc in _steps(H[trying], G, lam[trying], DV, trying):
-                failed[at[i]], lam[i] = exc, np.inf
-            trying = trying[np.isfinite(lam[trying])]
-            if not trying.size:
-                break
-            Qn = p.step(Qa[trying], DV[trying])
-            Rn = p.residuals(Qn, at[trying])
-            WRn = w * Rn
-            cn = np.add.reduce(WRn * WRn, axis=1)
-            better = cn < cost[trying]
+        trying = np.flatnonzero(np.isfinite(lam)) if singular else None  # None: all
+        if trying is None or trying.size:
+            _try(p, at, Qa, Ra, WR, cost, lam, H, G, DV, trying, failed)
         stuck = lam > 1e12  # no step lowers its cost (or a singular matrix): it stops
         if stuck.any():
             Q[at], R[at] = Qa, Ra
@@ -137,6 +103,40 @@ def newton_many(problem: Problem, Q0: FloatArray
             Qa, Ra, WR, cost, lam = _rows(~stuck, Qa, Ra, WR, cost, lam)
             if not at.size:
                 return Q, R, failed
+
+
+def _try(p: Problem, at: NDArray[np.intp], Qa: FloatArray, Ra: FloatArray, WR: FloatArray,
+         cost: FloatArray, lam: FloatArray, H: FloatArray, G: FloatArray, DV: FloatArray,
+         trying: NDArray[np.intp] | None, failed: list[np.linalg.LinAlgError | None]) -> None:
+    """Take the steps ``DV`` of the rows ``trying`` (None: all), in place.
+
+    A step that lowers its configuration's cost is taken (``Qa``, ``Ra``, ``WR``, ``cost``
+    updated, ``lam`` divided by 10); one that does not is damped more (``lam`` times 10)
+    and tried again, until ``lam`` passes 1e12.
+    """
+    rows = slice(None) if trying is None else trying
+    Qn = p.step(Qa[rows], DV[rows])
+    Rn = p.residuals(Qn, at[rows])
+    todo = np.arange(at.size) if trying is None else trying
+    while True:
+        WRn = p.w * Rn
+        cn = np.add.reduce(WRn * WRn, axis=1)
+        better = cn < cost[todo]
+        took = todo[better]
+        Qa[took], Ra[took], WR[took], cost[took] = Qn[better], Rn[better], WRn[better], \
+            cn[better]
+        lam[took] = np.maximum(lam[took] / 10.0, 1e-12)
+        lam[todo[~better]] *= 10.0
+        todo = todo[~better & (lam[todo] <= 1e12)]
+        if not todo.size:
+            return
+        for i, exc in _steps(H[todo], G, lam[todo], DV, todo):
+            failed[at[i]], lam[i] = exc, np.inf
+        todo = todo[np.isfinite(lam[todo])]
+        if not todo.size:
+            return
+        Qn = p.step(Qa[todo], DV[todo])
+        Rn = p.residuals(Qn, at[todo])
 
 
 def _newton_one(p: Problem, Q: FloatArray, R: FloatArray, w: FloatArray,
