@@ -228,4 +228,6 @@ def test_warm_starts_are_per_pose() -> None:
     q0 = [solve_pose(robot, p).q + 1e-3 for p in poses]
     for pose, start, got in zip(poses, q0, solve_poses(robot, poses, q0), strict=True):
         _same(got, solve_pose(robot, pose, q0=start))
+    with pytest.raises(ConfigError, match="q0: 3 starting configurations for 4 poses"):
+        solve_poses(robot, poses, q0[:3])
 

@@ -278,6 +278,9 @@ def solve_poses(
         Per pose, in order, its :class:`Pose` or the error :func:`solve_pose` would
         raise for it.
     """
+    if q0 is not None and len(q0) != len(poses):
+        raise ConfigError(f"q0: {len(q0)} starting configurations for {len(poses)} poses "
+                          f"(give one per pose, or None)")
     out: list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError | None] = \
         [None] * len(poses)
     Kind = tuple[str, tuple[str, ...]] | None  # the target's frame and keys, or none
