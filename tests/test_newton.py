@@ -87,6 +87,10 @@ def test_rejected_steps_are_taken_again_more_damped() -> None:
     Q = newton_many(counted, STARTS[:1])[0]
     assert calls["r"] > calls["J"] + 1
     np.testing.assert_array_equal(Q, newton_many(p, STARTS)[0][:1])
+    # and in a batch (its retries of the rows whose step was rejected)
+    calls.update(r=0, J=0)
+    newton_many(counted, STARTS)
+    assert calls["r"] > calls["J"] + len(STARTS)
 
 
 def test_the_order_and_neighbours_of_a_batch_do_not_matter() -> None:

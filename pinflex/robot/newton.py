@@ -69,16 +69,18 @@ def newton_many(problem: Problem, Q0: FloatArray
     failed: list[np.linalg.LinAlgError | None] = [None] * k
     if R.shape[1] == 0:
         return Q, R, failed
-    w, w_rows = p.w, p.w[:, None]
     if k == 1:
-        return _newton_one(p, Q, R, w, w_rows)
+        return _newton_one(p, Q, R)
+    w_rows = p.w[:, None]
     Qa, Ra = Q, R  # theirs, compacted
-    WR = w * Ra
+    WR = p.w * Ra
     cost = np.add.reduce(WR * WR, axis=1)
     lam = np.full(k, 1e-6)
     count = 0  # Jacobians so far (the same for every configuration still iterating)
     while True:
-        going = np.maximum.reduce(np.abs(WR), axis=1) >= p.tol
+        # going on: not converged, some step still lowered the cost (lam passes 1e12 when
+        # none does, or on a singular matrix), Jacobians left
+        going = (np.maximum.reduce(np.abs(WR), axis=1) >= p.tol) & (lam <= 1e12)
         if count >= p.max_iter:
             going[:] = False
         if not going.all():  # some stop: their rows are final
@@ -96,13 +98,6 @@ def newton_many(problem: Problem, Q0: FloatArray
         trying = np.flatnonzero(np.isfinite(lam)) if singular else None  # None: all
         if trying is None or trying.size:
             _try(p, at, Qa, Ra, WR, cost, lam, H, G, DV, trying, failed)
-        stuck = lam > 1e12  # no step lowers its cost (or a singular matrix): it stops
-        if stuck.any():
-            Q[at], R[at] = Qa, Ra
-            at = at[~stuck]
-            Qa, Ra, WR, cost, lam = _rows(~stuck, Qa, Ra, WR, cost, lam)
-            if not at.size:
-                return Q, R, failed
 
 
 def _try(p: Problem, at: NDArray[np.intp], Qa: FloatArray, Ra: FloatArray, WR: FloatArray,
@@ -139,8 +134,7 @@ def _try(p: Problem, at: NDArray[np.intp], Qa: FloatArray, Ra: FloatArray, WR: F
         Rn = p.residuals(Qn, at[todo])
 
 
-def _newton_one(p: Problem, Q: FloatArray, R: FloatArray, w: FloatArray,
-                w_rows: FloatArray
+def _newton_one(p: Problem, Q: FloatArray, R: FloatArray
                 ) -> tuple[FloatArray, FloatArray, list[np.linalg.LinAlgError | None]]:
     """:func:`newton_many` of one configuration (``Q`` (1, nq), its residual ``R``).
 
@@ -148,6 +142,7 @@ def _newton_one(p: Problem, Q: FloatArray, R: FloatArray, w: FloatArray,
     batch: the same answer, bit for bit (tests/test_newton.py).
     """
     index = np.zeros(1, dtype=np.intp)
+    w, w_rows = p.w, p.w[:, None]
     WR = w * R
     cost = np.add.reduce(WR * WR, axis=1)
     lam = 1e-6
