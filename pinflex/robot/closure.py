@@ -125,7 +125,7 @@ def loops(robot: Robot) -> Loops:
 
 
 def closure_gaps(robot: Robot, r: FloatArray) -> list[tuple[str, float, float]]:
-    """Per closure of a residual ``r`` of :func:`closure_residual`: (name, gap [m], [rad]).
+    """Per closure of a residual ``r`` of :meth:`Loops.residuals`: (name, gap [m], [rad]).
 
     The rotation gap of a 3d closure is 0.
     """

@@ -174,21 +174,20 @@ def _residuals(robot: Robot, data: pin.Data, Q: FloatArray,
     ``targets[i]`` is configuration i's target (the same frame and keys for all), or None.
     """
     model = robot.model
-    rc = loops(robot).residuals(model, data, Q)
+    lp = loops(robot)
     if targets is None:
-        return rc
+        return lp.residuals(model, data, Q)
     fid = robot.frame_id(targets[0].frame, "target")
     rows = []
     for i, target in enumerate(targets):
-        pin.forwardKinematics(model, data, Q[i])
+        rows.append(lp.residuals(model, data, Q[i : i + 1])[0])  # data: Q[i]'s kinematics
         M = pin.updateFramePlacement(model, data, fid)
         rpy = pin.rpy.matrixToRpy(M.rotation)
-        for k, key in enumerate(TARGET_KEYS):
-            if key in target.values:
-                v = float(target.values[key])
-                rows.append(M.translation[k] - v if k < 3
-                            else float(np.angle(np.exp(1j * (rpy[k - 3] - v)))))
-    return np.hstack([rc, np.array(rows).reshape(len(Q), -1)])
+        e = [M.translation[k] - float(target.values[key]) if k < 3
+             else float(np.angle(np.exp(1j * (rpy[k - 3] - float(target.values[key])))))
+             for k, key in enumerate(TARGET_KEYS) if key in target.values]
+        rows.append(np.array(e))
+    return np.concatenate(rows).reshape(len(Q), -1)
 
 
 def _jacobians(robot: Robot, data: pin.Data, Q: FloatArray,
@@ -199,21 +198,24 @@ def _jacobians(robot: Robot, data: pin.Data, Q: FloatArray,
     Only the velocities ``columns`` (k, m, columns.size) if given.
     """
     model = robot.model
-    Jc = loops(robot).jacobians(model, data, Q, columns)
+    lp = loops(robot)
     if targets is None:
-        return Jc
+        return lp.jacobians(model, data, Q, columns)
     target = targets[0]  # the rows depend on its frame and keys only
     cols = slice(None) if columns is None else columns
     fid = robot.frame_id(target.frame, "target")
-    rows = []
+    out = []
     for i in range(len(Q)):
-        pin.computeJointJacobians(model, data, Q[i])
+        Jc = lp.jacobians(model, data, Q[i : i + 1], columns)[0]  # data: Q[i]'s Jacobians
+        if not lp.names:  # no closure: nothing computed yet
+            pin.computeJointJacobians(model, data, Q[i])
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, cols]
         rpy = pin.rpy.matrixToRpy(pin.updateFramePlacement(model, data, fid).rotation)
         Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
-        rows += [J[k] if k < 3 else Einv[k - 3] @ J[3:]
-                 for k, key in enumerate(TARGET_KEYS) if key in target.values]
-    return np.concatenate([Jc, np.array(rows).reshape(len(Q), -1, Jc.shape[2])], axis=1)
+        out.append(np.vstack([Jc, *[J[k] if k < 3 else Einv[k - 3] @ J[3:]
+                                    for k, key in enumerate(TARGET_KEYS)
+                                    if key in target.values]]))
+    return np.array(out)
 
 
 def _gaps(robot: Robot, r: FloatArray, target: Target | None
