@@ -7,8 +7,8 @@ import logging
 import numpy as np
 import pytest
 
-from pinflex.core.elimination import eliminate, null_space
-from pinflex.core.rank import RANK_TOL, motion_scale, rank
+from pinflex.core.elimination import Elimination, eliminate, eliminate_many, null_space
+from pinflex.core.rank import RANK_TOL, motion_scale, rank, ranks
 from pinflex.errors import ModelError
 
 
@@ -92,3 +92,57 @@ def test_equations_not_finite_are_refused() -> None:
         eliminate(np.full((1, 3), np.nan), np.ones(3))
     with pytest.raises(ModelError, match="mechanism rank test: the equations are not finite"):
         null_space(C, np.ones(3), what="mechanism rank test")
+
+
+def _same(a: Elimination, b: Elimination) -> bool:
+    """The two eliminations are the same, bit for bit."""
+    return (a.n_z, a.rank, a.n_equations) == (b.n_z, b.rank, b.n_equations) \
+        and np.array_equal(a.masters, b.masters) and np.array_equal(a.slaves, b.slaves) \
+        and a.X.shape == b.X.shape and a.X.tobytes() == b.X.tobytes()
+
+
+def test_eliminations_of_many_poses_are_each_poses_own() -> None:
+    """eliminate_many gives eliminate's answer at every pose, bit for bit, whatever the
+    company: poses of one split pivoted in different orders, other splits and ranks,
+    other involved coordinates and kept rows, a pose whose equations are all empty."""
+    rng = np.random.default_rng(11)
+    n_p, m, n_z = 12, 5, 14
+    base = rng.standard_normal((m, n_z)) * (rng.random((m, n_z)) < 0.5)
+    C = np.repeat(base[None], n_p, axis=0) * (1.0 + 0.2 * rng.standard_normal((n_p, m, n_z)))
+    C[3, 4] = C[3, 0] + 2.0 * C[3, 1]  # rank 4 there
+    C[5, :, 2] = 0.0  # a coordinate not involved at this pose
+    C[6, 2] = 0.0  # an empty row
+    C[7] = 0.0  # no equation at all
+    C[8] = C[1]  # a pose equal to another
+    C[9, :, [0, 1]] = C[9, :, [1, 0]]  # the same split, pivoted in another order
+    scale = 1.0 + rng.random((n_p, n_z))
+    many = eliminate_many(C, scale)
+    assert len(many) == n_p
+    for k, e in enumerate(many):
+        assert _same(e, eliminate(C[k], scale[k])), k
+    assert many[3].rank == 4 and many[7].rank == 0
+    assert len({e.slaves.tobytes() for e in many}) > 2
+
+
+def test_eliminations_of_many_poses_refuse_what_one_refuses() -> None:
+    """A NaN at one pose of many: the ModelError of eliminate, naming the elimination;
+    no equations at all: the identity at every pose."""
+    C = np.ones((3, 2, 4))
+    C[1, 0, 2] = np.nan
+    with pytest.raises(ModelError, match="closure elimination: the equations are not finite"):
+        eliminate_many(C, np.ones((3, 4)))
+    for e in eliminate_many(np.zeros((2, 0, 4)), np.ones((2, 4))):
+        np.testing.assert_array_equal(e.masters, np.arange(4))
+        assert e.rank == 0
+
+
+def test_ranks_of_many_rows_are_rank_of_each(caplog: pytest.LogCaptureFixture) -> None:
+    """rank.ranks: rank of each row, the same counts and the same fragile-decision log."""
+    v = np.array([[1.0, 0.5, 0.01 * RANK_TOL], [0.0, 0.0, 0.0], [1.0, 3.0 * RANK_TOL, 0.0]])
+    with caplog.at_level(logging.DEBUG, logger="pinflex.core.rank"):
+        np.testing.assert_array_equal(ranks(v, what="closure elimination"), [2, 0, 2])
+    assert [r.getMessage() for r in caplog.records] == [
+        "closure elimination: value(s) 3e-09 within a decade of the rank threshold 1e-09: "
+        "the rank decision is fragile (a near-singular pose)"]
+    assert [rank(r) for r in v] == [2, 0, 2]
+    assert ranks(np.zeros((2, 0))).tolist() == [0, 0]

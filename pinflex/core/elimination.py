@@ -18,8 +18,10 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dgeqp3, dtrtrs
 
+from pinflex.core.groups import equal_rows
 from pinflex.core.rank import rank as numerical_rank
-from pinflex.core.rank import scaled_rows
+from pinflex.core.rank import ranks as numerical_ranks
+from pinflex.core.rank import scaled_parts, scaled_rows
 
 FloatArray = NDArray[np.float64]
 
@@ -109,7 +111,7 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     m = C.shape[0]
     if m == 0:
         return Elimination(n_z, np.arange(n_z), 0, 0)
-    col_scale = col_scale * (1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z)
+    col_scale = col_scale * _preference(n_z)
     # Only the coordinates the equations involve can be slaves, and the others' columns of
     # X are zero: the QR is made on those columns (24 of the 6-UPS's 168 z).
     cols = np.flatnonzero(np.any(C != 0.0, axis=0))
@@ -117,30 +119,114 @@ def eliminate(C: FloatArray, col_scale: FloatArray) -> Elimination:
     if Cs.shape[0] == 0:
         return Elimination(n_z, np.arange(n_z), 0, m)
     R, perm = _pivoted_qr(Cs)
-    d = np.abs(np.diag(R))
-    rank = numerical_rank(d, what="closure elimination")
-    slaves = cols[perm[:rank]]
-    others = cols[perm[rank:]]  # masters the equations involve
-    Xo = _upper_solve(R[:rank, :rank], -R[:rank, rank:])  # scaled coordinates
-    Xo = (col_scale[slaves][:, None] * Xo) / col_scale[others][None, :]
+    rank = numerical_rank(np.abs(np.diag(R)), what="closure elimination")
+    return _solved([(R, perm)], col_scale[None], cols, rank, n_z, m)[0]
+
+
+def eliminate_many(C: FloatArray, col_scale: FloatArray) -> list[Elimination]:
+    """:func:`eliminate` at each of ``P`` poses: the same eliminations, bit for bit.
+
+    The arithmetic of poses alike is done for them together: poses whose equations involve
+    the same coordinates and keep the same rows are scaled together, and those whose
+    pivoted QR chose the same split are solved and laid out together; each pose's QR
+    (``geqp3``) and triangular solve (``trtrs``) stay its own LAPACK calls. A pose unlike
+    the others of its group takes :func:`eliminate`.
+
+    Args:
+        C: (P, m, n_z) each pose's constraint equations.
+        col_scale: (P, n_z) each pose's coordinate sizes.
+
+    Returns:
+        One :class:`Elimination` per pose, in order.
+
+    Raises:
+        ModelError: equations that are not finite (the first pose whose are).
+    """
+    n_p, m, n_z = C.shape
+    if m == 0 or not np.all(np.isfinite(C)):
+        return [eliminate(C[k], col_scale[k]) for k in range(n_p)]
+    w = col_scale * _preference(n_z)
+    involved = np.any(C != 0.0, axis=1)  # (P, n_z)
+    out: list[Elimination | None] = [None] * n_p
+    for ks in equal_rows(involved):
+        cols = np.flatnonzero(involved[ks[0]])
+        Cs, norms, keep = scaled_parts(C[ks][:, :, cols], w[ks][:, cols], "closure elimination")
+        same = (keep == keep[0]).all(axis=1)
+        for k in ks[~same]:
+            out[k] = eliminate(C[k], col_scale[k])
+        ks, rows = ks[same], np.flatnonzero(keep[0])
+        if not ks.size:
+            continue
+        if not rows.size:
+            for k in ks:
+                out[k] = Elimination(n_z, np.arange(n_z), 0, m)
+            continue
+        A = Cs[same][:, rows] / norms[same][:, rows, None]
+        lwork = int(dgeqp3(A[0], lwork=-1)[3][0].real)
+        qrs = [_pivoted_qr(a, lwork) for a in A]
+        diag = np.abs(np.diagonal(np.stack([r for r, _ in qrs]), axis1=1, axis2=2))
+        ranks = numerical_ranks(diag, what="closure elimination")
+        # poses of one split (slave set) together, whatever order their QR pivoted it in
+        splits: dict[bytes, list[int]] = {}
+        for n, (r, (_, perm)) in enumerate(zip(ranks, qrs, strict=True)):
+            splits.setdefault(np.sort(perm[:r]).tobytes(), []).append(n)
+        for at in map(np.array, splits.values()):
+            got = _solved([qrs[n] for n in at], w[ks[at]], cols, int(ranks[at[0]]), n_z, m)
+            for k, e in zip(ks[at], got, strict=True):
+                out[k] = e
+    return [e for e in out if e is not None]
+
+
+def _solved(qrs: list[tuple[FloatArray, NDArray[np.int64]]], w: FloatArray,
+            cols: NDArray[np.int64], rank: int, n_z: int, m: int) -> list[Elimination]:
+    """The eliminations of poses of one split, from their QR factors (one pose, or many).
+
+    Each pose's triangular solve is its own, in its pivot order; its rows and columns are
+    then put in z order (a permutation), and the rest is done for all: the scaling back to
+    the coordinates' sizes, the round-off cleared, ``X`` laid out.
+
+    Args:
+        qrs: the poses' QR factors (``k`` involved coordinates) and pivot orders.
+        w: (G, n_z) their weighted coordinate sizes.
+        cols: (k,) the involved coordinates.
+        rank: their rank.
+        n_z: number of coordinates.
+        m: number of equations given.
+    """
+    parts = []
+    for R, perm in qrs:
+        xo = _upper_solve(R[:rank, :rank], -R[:rank, rank:])
+        parts.append(xo[np.argsort(perm[:rank])][:, np.argsort(perm[rank:])])
+    perm = np.sort(qrs[0][1][:rank])
+    slaves = cols[perm]
+    others = cols[np.setdiff1d(np.arange(cols.size), perm)]
+    Xo = (w[:, slaves][:, :, None] * np.stack(parts)) / w[:, others][:, None, :]
     ax = np.abs(Xo)
-    Xo[ax < 1e-14 * max(1.0, float(ax.max(initial=0.0)))] = 0.0
+    big = np.maximum(1.0, ax.max(axis=(1, 2), initial=0.0))
+    Xo[ax < (1e-14 * big)[:, None, None]] = 0.0
     is_slave = np.zeros(n_z, dtype=bool)
     is_slave[slaves] = True
     masters = np.flatnonzero(~is_slave)
-    s_order = np.argsort(slaves)
-    X = np.zeros((rank, masters.size))
-    X[:, np.searchsorted(masters, others)] = Xo[s_order]
-    return Elimination(n_z, masters, rank, m, slaves[s_order].astype(np.int64), X)
+    X = np.zeros((len(qrs), rank, masters.size))
+    X[:, :, np.searchsorted(masters, others)] = Xo
+    sl = slaves.astype(np.int64)
+    return [Elimination(n_z, masters, rank, m, sl, x) for x in X]
 
 
-def _pivoted_qr(A: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+def _preference(n_z: int) -> FloatArray:
+    """(n_z,) the pivoting weights of :data:`PIVOT_PREFERENCE`."""
+    return 1.0 + PIVOT_PREFERENCE * np.arange(n_z, 0, -1) / n_z
+
+
+def _pivoted_qr(A: FloatArray, lwork: int | None = None) -> tuple[FloatArray, NDArray[np.int64]]:
     """``scipy.linalg.qr(A, mode="r", pivoting=True)``: the same LAPACK calls and numbers.
 
-    Without its checks; only the upper triangle of the returned R is meaningful.
+    Without its checks; only the upper triangle of the returned R is meaningful. ``lwork``:
+    the workspace LAPACK's query gives for ``A``'s shape (None: queried here).
     """
-    work = dgeqp3(A, lwork=-1)[3]
-    qr, jpvt, _, _, info = dgeqp3(A, lwork=int(work[0].real))
+    if lwork is None:
+        lwork = int(dgeqp3(A, lwork=-1)[3][0].real)
+    qr, jpvt, _, _, info = dgeqp3(A, lwork=lwork)
     if info < 0:
         raise ValueError(f"illegal value in {-info}th argument of internal geqp3")
     return qr, (jpvt - 1).astype(np.int64)

@@ -56,6 +56,26 @@ def rank(values: FloatArray, reference: float | None = None, what: str = "rank")
     return int(np.count_nonzero(v > thr))
 
 
+def ranks(values: FloatArray, what: str = "rank") -> NDArray[np.int64]:
+    """:func:`rank` of each row of ``values`` (P, k): the same counts, and the same log lines.
+
+    Args:
+        values: (P, k) magnitudes, each row as :func:`rank`'s ``values``.
+        what: what is being ranked, for the DEBUG log line.
+    """
+    v = np.abs(values)
+    if v.shape[1] == 0:
+        return np.zeros(v.shape[0], dtype=np.int64)
+    thr = RANK_TOL * v.max(axis=1)  # a row of zeros: thr = 0, no value above it
+    near = (v > 0.1 * thr[:, None]) & (v < 10.0 * thr[:, None])
+    if near.any() and log.isEnabledFor(logging.DEBUG):
+        for k in np.flatnonzero(near.any(axis=1)):
+            log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the "
+                      "rank decision is fragile (a near-singular pose)", what,
+                      ", ".join(f"{x:.3g}" for x in v[k, near[k]]), thr[k])
+    return np.count_nonzero(v > thr[:, None], axis=1).astype(np.int64)
+
+
 def motion_scale(length: float) -> FloatArray:
     """(6,) the size of [ux uy uz rx ry rz]: 1 for translations [m], ``length`` for rotations."""
     return np.array([1.0, 1.0, 1.0, length, length, length])

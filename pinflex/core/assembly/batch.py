@@ -6,7 +6,8 @@ bit for bit (tests/test_batch.py), with the dense assembly's arithmetic done for
 poses of one plan together: the tree blocks (:func:`~pinflex.core.assembly.tree.tree_blocks`),
 the closure rows, the links' rotation to each pose, the dense map and the projected ``K``
 and ``M`` (one ``bincount`` over all poses of one partition). What stays per pose is what
-depends on the pose's numbers: the plan's checks, the closure elimination (a pivoted QR)
+depends on the pose's numbers: the plan's checks, the closure elimination's LAPACK calls
+(a pivoted QR and a triangular solve, :func:`~pinflex.core.elimination.eliminate_many`)
 and the rank test.
 
 The structures that leave the common case are assembled one by one with
@@ -29,7 +30,7 @@ from pinflex.core.assembly.links import BeamMatrices, beam_axes, rotate_group
 from pinflex.core.assembly.plan import AssemblyPlan, cached_plans, check_formulation
 from pinflex.core.assembly.points import PoseArrays
 from pinflex.core.assembly.tree import TreeBuilder, dense_maps, tree_blocks, z_scales
-from pinflex.core.elimination import eliminate
+from pinflex.core.elimination import eliminate_many
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Structure
 
@@ -103,7 +104,7 @@ def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
     V = tree_blocks(prog, points, axes)
     zs = z_scales(prog, axes, length)
     C = plan.closures.rows_of(V, points, prog.n_z)
-    elims = [eliminate(C[k], zs[k]) for k in range(len(ss))]
+    elims = eliminate_many(C, zs)
     rigid = plan.mechanisms.rigid(C, points, axes, zs)
     out: list[Assembly | None] = [None] * len(ss)
     partitions: dict[bytes, list[int]] = {}
