@@ -26,9 +26,11 @@ from pinflex.core.autoreduce import (
     solve_auto,
     trial_holds,
 )
+from pinflex.core.solvers.batch import solve_many
 from pinflex.core.solvers.modal import Eigen, roundoff_estimates, solve
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
+from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Attachment, Structure
 from pinflex.errors import ClosureError, ConfigError, PinflexError
 from pinflex.options import AUTO, JointStiffness, Options, check_count, make_options
@@ -155,9 +157,10 @@ def solve_structures(ss: Sequence[Structure], n: int, opts: Options,
         return [_solved(_checked(a), n, opts, plan_cache)
                 for a in assemble_many(ss, opts.formulation, plan_cache)]
     sizing = cast("Mapping[str, int]", sizing)
-    trials = [sized_trial(s, sizing) for s in ss]
+    memo: dict[tuple[int, ...], tuple[Any, ...]] = {}  # the structures of ss are alive
+    trials = [sized_trial(s, sizing, memo) for s in ss]
     asms = assemble_many([t[0] for t in trials], opts.formulation, plan_cache)
-    eigs = [_eigen(_checked(a), n, np.arange(a.n)) for a in asms]
+    eigs = eigens([_checked(a) for a in asms], n)
     # the bounds of poses of one layout, families and mode count at once (the same numbers)
     alike: dict[tuple[Any, ...], list[int]] = {}
     for k, (a, e) in enumerate(zip(asms, eigs, strict=True)):
@@ -176,6 +179,28 @@ def solve_structures(ss: Sequence[Structure], n: int, opts: Options,
 def _checked(a: Assembly) -> Assembly:
     check_assembled(a.K, a.M, a.structure.name)  # no NaN/inf reaches the eigensolver
     return a
+
+
+def eigens(asms: list[Assembly], n: int) -> list[Eigen]:
+    """The lowest ``n`` modes of each assembly (poses of a map): the same pairs, bit for bit.
+
+    What :func:`solve_structure` solves at each pose. Poses of one size without
+    mechanisms, dense, are solved together (:func:`~pinflex.core.solvers.batch.solve_many`);
+    the others, and those it leaves, alone.
+    """
+    out: list[Eigen | None] = [None] * len(asms)
+    alike: dict[int, list[int]] = {}
+    for k, a in enumerate(asms):
+        if isinstance(a.K, np.ndarray) and not a.mechanisms.shape[1] and a.n <= DENSE_MAX:
+            alike.setdefault(a.n, []).append(k)
+    for at in alike.values():
+        if len(at) > 1:
+            got = solve_many(np.stack([asms[k].K for k in at]),
+                             np.stack([asms[k].M for k in at]), n)
+            for k, e in zip(at, got, strict=True):
+                out[k] = e
+    return [e if e is not None else _eigen(a, n, np.arange(a.n))
+            for a, e in zip(asms, out, strict=True)]
 
 
 def _eigen(a: Assembly, n: int, keep: NDArray[np.int64]) -> Eigen:

@@ -19,6 +19,8 @@ from pinflex.analysis import reduction_sizing
 from pinflex.core.assembly import assemble, batch
 from pinflex.core.assembly.batch import assemble_many
 from pinflex.core.autoreduce import sized_trial
+from pinflex.core.solvers.batch import solve_many
+from pinflex.core.solvers.modal import MODAL_BLOCK_MIN, solve
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.options import make_options
 from pinflex.robot.pose import pose_values, solve_pose
@@ -133,3 +135,49 @@ def test_assemble_many_of_poses_in_two_partitions_and_in_turns(
             np.testing.assert_array_equal(a.M, b.M)
             np.testing.assert_array_equal(a.T, b.T)
             np.testing.assert_array_equal(a.elimination.slaves, b.elimination.slaves)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_solve_many_is_solve_bit_for_bit(name: str) -> None:
+    """The eigensolves of many poses together give each pose's pairs, bit for bit; a model
+    without a modal block (the UR5's 7 modal rows) is left to solve (None), and one with
+    mechanisms (the 2-PRRR) is never given to it."""
+    robot = pinflex.load(name)
+    opts = make_options(None)
+    asms = [assemble(s, opts.formulation, plans=robot.cache) for s in _structures(robot, opts)]
+    got = solve_many(np.stack([np.asarray(a.K) for a in asms]),
+                     np.stack([np.asarray(a.M) for a in asms]), 6)
+    for a, e in zip(asms, got, strict=True):
+        if a.mechanisms.shape[1]:
+            continue  # never given to solve_many (analysis.eigens)
+        ref = solve(a.K, a.M, 6, a.mechanisms, check_symmetric=False)
+        K = np.asarray(a.K)
+        modal = np.count_nonzero((np.count_nonzero(K, axis=1) == 1) & (K.diagonal() > 0))
+        if e is None:  # no modal block (fewer modal rows than solve's path takes)
+            assert modal < MODAL_BLOCK_MIN, name
+            continue
+        np.testing.assert_array_equal(e.omega2, ref.omega2)
+        np.testing.assert_array_equal(e.shapes, ref.shapes)
+
+
+def test_solve_many_leaves_the_odd_poses_alone() -> None:
+    """A pose of another block pattern is solved in its own group, with solve's pairs; a
+    boundary block that is not positive definite gives None (solve shifts it)."""
+    robot = pinflex.load("fivebar")
+    opts = make_options(None)
+    asms = [assemble(s, opts.formulation, plans=robot.cache) for s in _structures(robot, opts)]
+    K = np.stack([np.asarray(a.K) for a in asms])
+    M = np.stack([np.asarray(a.M) for a in asms])
+    modal = np.flatnonzero((np.count_nonzero(K[0], axis=1) == 1) & (K[0].diagonal() > 0))
+    boundary = np.setdiff1d(np.arange(K.shape[1]), modal)
+    c = 1e-3 * K[1][modal[0], modal[0]]  # a modal row coupled: one boundary row more
+    K[1][modal[0], boundary[0]] = K[1][boundary[0], modal[0]] = c
+    K[2][np.ix_(boundary, boundary)] *= -1.0  # not positive definite
+    got = solve_many(K, M, 4)
+    assert got[2] is None
+    for k in (0, 1, 3):
+        ref, e = solve(K[k], M[k], 4, check_symmetric=False), got[k]
+        assert e is not None
+        np.testing.assert_array_equal(e.omega2, ref.omega2)
+        np.testing.assert_array_equal(e.shapes, ref.shapes)
+    assert not np.array_equal(got[1].omega2, got[0].omega2)  # type: ignore[union-attr]

@@ -37,7 +37,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -401,16 +401,21 @@ def _sized(s: Structure, assemble: Callable[[Structure], Assembly],
     return (a, eig, est) if trial_holds(s, eig, est, ks, tolerance) else None
 
 
-def sized_trial(s: Structure, start: Mapping[str, int]) -> tuple[Structure, dict[str, int]]:
+def sized_trial(s: Structure, start: Mapping[str, int],
+                memo: dict[tuple[int, ...], tuple[Any, ...]] | None = None
+                ) -> tuple[Structure, dict[str, int]]:
     """The structure of :func:`solve_auto`'s first trial with a sizing, and its modes per link.
 
     Each reduced link truncated to its ``start`` modes (whole clusters), or as the sizing's
-    residual model keeps it.
+    residual model keeps it. ``memo``: :func:`~pinflex.core.families.truncate`'s, shared
+    by structures alive together (the poses of a map's chunk: their links' truncations are
+    then the same arrays, made once); None: one for this structure.
     """
     sized = {b.name: b for b in s.beams if family_size(b)}
     ks = _whole(sized, {name: min(start.get(name, family_size(b)), family_size(b))
                         for name, b in sized.items()})
-    memo: dict[tuple[int, ...], tuple[object, ...]] = {}  # equal links truncated once
+    if memo is None:
+        memo = {}  # equal links truncated once
     models = start.models if isinstance(start, Sizing) else {}
     st = evolve(s, beams=tuple(
         (with_residual(b, models[b.name]) if b.name in models

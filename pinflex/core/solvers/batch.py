@@ -1,0 +1,138 @@
+"""The modal problems of many poses of one robot at once: a map's eigensolves.
+
+``solve_many(K, M, n)`` gives what ``[solve(K[p], M[p], n, check_symmetric=False) for p]``
+gives for models without mechanisms whose stiffness has a modal block (reduced links,
+:func:`~pinflex.core.solvers.modal._modal_block`): the same pairs, bit for bit
+(tests/test_batch.py). What stays per pose are the LAPACK and BLAS calls (the boundary
+block's Cholesky factor, the two triangular solves of the standard form, its tridiagonal
+reduction and eigenpairs, the back-substitution); the rest is done for all poses
+together: the scaling, the blocks taken, their products with the scaling, the standard
+form's modal part, the shapes laid out and normalised (a five-bar map's 45 rows: 353 us a
+pose alone, 203-222 us a pose 32 at a time).
+
+A pose that leaves the common path (another block pattern, a boundary block that is not
+positive definite, another number of pairs kept) is None: the caller solves it with
+:func:`~pinflex.core.solvers.modal.solve`, which gives its answer or its error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pinflex.core.groups import equal_rows
+from pinflex.core.solvers.modal import (
+    MODAL_BLOCK_MIN,
+    Eigen,
+    _Lapack,
+    _lapack,
+    _lapack_ok,
+    _largest,
+)
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["solve_many"]
+
+
+def solve_many(K: FloatArray, M: FloatArray, n: int) -> list[Eigen | None]:
+    """:func:`~pinflex.core.solvers.modal.solve` of each of ``P`` models (see module).
+
+    Args:
+        K: (P, N, N) exactly symmetric stiffnesses, no zero-stiffness motion.
+        M: (P, N, N) masses.
+        n: number of modes wanted.
+
+    Returns:
+        One :class:`~pinflex.core.solvers.modal.Eigen` per pose, or None where that pose
+        is to be solved alone.
+
+    Raises:
+        AnalysisError: a LAPACK failure, as ``solve`` (the first pose that has it).
+    """
+    n_p, N = K.shape[0], K.shape[1]
+    out: list[Eigen | None] = [None] * n_p
+    if n_p == 0 or N == 0:
+        return out
+    k = min(n, N)
+    sc = _scalings(K, M)
+    d = np.diagonal(K, axis1=1, axis2=2)
+    modal = (np.count_nonzero(K, axis=2) == 1) & (d > 0.0)
+    lapack = _lapack(K[0], M[0])
+    for at in equal_rows(modal):
+        mask = modal[at[0]]
+        if MODAL_BLOCK_MIN <= np.count_nonzero(mask) < N:
+            for p, e in zip(at, _block(K[at], M[at], d[at], sc[at], mask, k, lapack),
+                            strict=True):
+                out[p] = e
+    return out
+
+
+def _scalings(K: FloatArray, M: FloatArray) -> FloatArray:
+    """(P, N) :func:`~pinflex.core.solvers.modal._scaling` of each pose, the same numbers."""
+    dm = np.abs(np.diagonal(M, axis1=1, axis2=2))
+    dk = np.abs(np.diagonal(K, axis1=1, axis2=2))
+    big_m = np.maximum(dm.max(axis=1), 1e-300)[:, None]
+    big_k = np.maximum(dk.max(axis=1), 1e-300)[:, None]
+    d = np.where(dm > 1e-14 * big_m, dm, np.where(dk > 0, dk / big_k, 1.0))
+    return 1.0 / np.sqrt(d)
+
+
+def _block(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray,
+           modal: NDArray[np.bool_], k: int, lp: _Lapack) -> list[Eigen | None]:
+    """``_modal_block`` of poses of one block pattern, then ``solve``'s last steps.
+
+    Args:
+        K: (G, N, N) stiffnesses.
+        M: (G, N, N) masses.
+        d: (G, N) the stiffnesses' diagonals.
+        sc: (G, N) the scalings.
+        modal: (N,) the modal rows (the same at every pose).
+        k: pairs wanted.
+        lp: the routines (:func:`~pinflex.core.solvers.modal._lapack`).
+    """
+    n_g, N = K.shape[0], K.shape[1]
+    i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
+    nb = b.size
+    order = np.concatenate([b, i])
+    sb, si = sc[:, b], sc[:, i]
+    Kbb = K[:, b][:, :, b] * (sb[:, :, None] * sb[:, None, :])
+    Mb = M[:, b][:, :, order] * (sb[:, :, None] * sc[:, None, order])
+    Mii = M[:, i][:, :, i] * (si[:, :, None] * si[:, None, :])
+    di = d[:, i] * (si * si)
+    r = 1.0 / np.sqrt(di)
+    C = np.empty((n_g, N, N))  # the lower triangle is read (the upper is left as is)
+    C[:, nb:, nb:] = Mii * (r[:, :, None] * r[:, None, :])
+    got: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []  # pose, mu, Y_b, Y_i
+    for g in range(n_g):
+        Lb, info = lp.potrf(Kbb[g], lower=1, clean=1)
+        if info != 0:
+            continue  # solve shifts it
+        Wt = lp.trsm(1.0, Lb, Mb[g].T, side=1, lower=1, trans_a=1)
+        C[g, :nb, :nb] = lp.trsm(1.0, Lb, Wt[:nb], lower=1)
+        C[g, nb:, :nb] = Wt[nb:] * r[g][:, None]
+        mu_g, Y = _largest(C[g], k, lp)
+        Xb, info = lp.trtrs(Lb, Y[:nb], lower=1, trans=1)
+        _lapack_ok(info, "trtrs")
+        if mu_g.size == k:
+            got.append((g, mu_g, Xb, Y[nb:]))
+    out: list[Eigen | None] = [None] * n_g
+    if not got:
+        return out
+    at = np.array([x[0] for x in got])
+    mu = np.stack([x[1] for x in got])[:, ::-1]
+    V = np.empty((at.size, N, k))
+    V[:, b] = np.stack([x[2] for x in got])
+    V[:, i] = np.stack([x[3] for x in got]) * r[at][:, :, None]
+    V = V[:, :, ::-1]
+    # _pairs: modes without mass would be dropped (those poses are solved alone). Every
+    # mu kept is > 0, so every omega^2 = 1 / mu is: solve's definiteness check, made on
+    # them, finds nothing (the boundary block is positive definite, the modal one > 0).
+    whole = (mu > 1e-14 * np.maximum(mu.max(axis=1), 1e-300)[:, None]).all(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # those not whole: not used
+        w = 1.0 / mu  # (_pairs subtracts the shift, 0 here)
+        shapes = V / np.sqrt(mu)[:, None, :] * sc[at][:, :, None]
+    for n_at, g in enumerate(at):
+        if whole[n_at]:
+            out[g] = Eigen(w[n_at], shapes[n_at], 0)
+    return out
