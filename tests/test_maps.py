@@ -439,3 +439,26 @@ def test_plots(robot: pinflex.Robot, full: maps.MapResult, tmp_path: Path) -> No
     holes = maps.map(robot, platform={"x": [-0.2, 0.0, 0.2], "y": [1.0, 1.5, 3.0]},
                      frame="platform", n=2)
     assert holes.plot(tmp_path / "c.png").exists()
+
+
+def test_tracker_takes_the_assignment_of_the_largest_total_mac() -> None:
+    # Where each track's largest MAC is strictly on its own mode the tracker keeps the order
+    # without the assignment solver; its orders and MACs are those of
+    # scipy.optimize.linear_sum_assignment (the reference), with swaps and shapes alike.
+    from scipy.optimize import linear_sum_assignment
+
+    rng = np.random.default_rng(5)
+    for trial in range(200):
+        k = int(rng.integers(1, 6))
+        base = np.linalg.qr(rng.normal(size=(15, k)))[0]
+        mixed = base + rng.uniform(0.0, 1.5) * rng.normal(size=base.shape)
+        if trial % 3 == 0 and k > 1:
+            mixed[:, 1] = mixed[:, 0]  # two shapes alike: ties
+        shapes = mixed[:, rng.permutation(k)]
+        tr = ModeTracker((2,), k)
+        tr.update(0, base)
+        m = tr.update(1, shapes)
+        M = mac_matrix(base, shapes)  # the tracker's, to round-off (rows: pose 0's tracks)
+        rows, cols = linear_sum_assignment(M, maximize=True)
+        assert M[np.arange(k), m.order].sum() == pytest.approx(M[rows, cols].sum(), abs=1e-12)
+        assert m.mac_min == pytest.approx(M[np.arange(k), m.order].min(), abs=1e-12)

@@ -118,13 +118,20 @@ class ModeTracker:
                 M += (u.T @ unit)[o] ** 2
             if len(refs) > 1:
                 M /= len(refs)
-            # imported here: scipy.optimize takes 0.1-0.4 s to import, which every
-            # ``import pinflex`` (a CLI call) paid when only maps use it
-            from scipy.optimize import linear_sum_assignment
+            diag = np.diagonal(M)
+            if k and (diag > np.where(np.eye(k, dtype=bool), -np.inf, M).max(axis=1)).all():
+                # each track's largest MAC strictly on its own mode: the one assignment of
+                # the largest total (any other loses in a row and gains in none)
+                order = np.arange(k)
+                mac_min = float(diag.min())
+            else:
+                # imported here: scipy.optimize takes 0.1-0.4 s to import, which every
+                # ``import pinflex`` (a CLI call) paid when only maps use it
+                from scipy.optimize import linear_sum_assignment
 
-            rows, cols = linear_sum_assignment(M, maximize=True)
-            order = cols[np.argsort(rows)]
-            mac_min = float(M[rows, cols].min())
+                rows, cols = linear_sum_assignment(M, maximize=True)
+                order = cols[np.argsort(rows)]
+                mac_min = float(M[rows, cols].min())
         buf[flat] = (unit, order)
         self._last = flat
         for key in [key for key in buf if key < flat - self._keep]:
