@@ -68,7 +68,7 @@ import opensees_models as om  # noqa: E402
 
 import pinflex  # noqa: E402
 from pinflex._blas import one_blas_thread  # noqa: E402
-from pinflex.analysis import reduction_sizing, solve_structure  # noqa: E402
+from pinflex.analysis import eigens, reduction_sizing, solve_structure  # noqa: E402
 from pinflex.core.assembly import assemble  # noqa: E402
 from pinflex.core.assembly.batch import assemble_many  # noqa: E402
 from pinflex.core.autoreduce import error_estimates_many, sized_trial  # noqa: E402
@@ -283,14 +283,14 @@ def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
     """Where a map pose's time goes: the stages of ``Analyzer.modes_many``, chunk by chunk.
 
     Per chunk, the loop closure of all its poses at once (their Newton iterations
-    together); per pose, the structure (as in :func:`stages`) and its sized first trial;
-    per chunk, the assembly of all its poses at once; per pose, the eigensolve; per
-    chunk, the error bounds. Best of ``repeat`` sweeps per stage.
+    together); per pose, the structure (as in :func:`stages`) and its sized first trial
+    (the chunk's truncations shared); per chunk, the assembly, the eigensolves and the
+    error bounds of all its poses at once. Best of ``repeat`` sweeps per stage.
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, n, opts)
     names = ("loop closure (together)", "structure at the pose", "sized trial",
-             "assembly (together)", "eigensolve", "error bounds (together)")
+             "assembly (together)", "eigensolve (together)", "error bounds (together)")
     sums = np.zeros((repeat, len(names)))
     with one_blas_thread():
         for r in range(repeat):
@@ -300,12 +300,12 @@ def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
                 t1 = time.perf_counter()
                 ss = [structure_at(robot, q, opts) for q in qs]
                 t2 = time.perf_counter()
-                trials = [sized_trial(s, sizing)[0] if sizing else s for s in ss]
+                memo: dict[tuple[int, ...], tuple[object, ...]] = {}
+                trials = [sized_trial(s, sizing, memo)[0] if sizing else s for s in ss]
                 t3 = time.perf_counter()
                 asms = assemble_many(trials, "exact", robot.cache)
                 t4 = time.perf_counter()
-                eigs = [modal_solve(a.K, a.M, n, a.mechanisms, check_symmetric=False)
-                        for a in asms]
+                eigs = eigens(asms, n)
                 t5 = time.perf_counter()
                 error_estimates_many(asms, np.array([e.omega2 for e in eigs]),
                                      [e.shapes for e in eigs])
@@ -442,18 +442,21 @@ def main() -> None:
         t = time.perf_counter()
         pinflex.map(robot, grid=grid, n=6, processes=1)
         rate_first = side * side / (time.perf_counter() - t)
-        rounds = max(1, args.repeat)  # maps are short (0.2-0.8 s): best of as many
-        rate = side * side / best(lambda r=robot, g=grid: pinflex.map(
-            r, grid=g, n=6, processes=1), rounds)
-        rate_plain = side * side / best(lambda r=robot, g=grid: pinflex.map(
-            r, grid=g, n=6, processes=1, track=False), rounds)
+        rounds = max(1, args.repeat)  # maps are short (0.2-0.8 s): best of as many,
+        # with and without tracking in turn (the host's slow spells last seconds)
+        t_track, t_plain = paired(
+            lambda r=robot, g=grid: pinflex.map(r, grid=g, n=6, processes=1),
+            lambda r=robot, g=grid: pinflex.map(r, grid=g, n=6, processes=1, track=False),
+            rounds)
+        rate, rate_plain = side * side / t_track, side * side / t_plain
         m = pinflex.map(robot, grid=grid, n=6, processes=1, track=False)
         mf = pinflex.map(robot, grid=grid, n=6, processes=1, track=False,
                          options={"reduce": False})
         ok = m.ok & mf.ok
         dev = float(np.nanmax(np.abs(m.frequencies_hz[ok] / mf.frequencies_hz[ok] - 1)))
         print(f"  map ({side}x{side} poses, 6 modes, 1 process, default options, best of "
-              f"{rounds} after a first map at {rate_first:.1f} poses/s): pinflex "
+              f"{rounds}, tracked and untracked in turn, after a first map at "
+              f"{rate_first:.1f} poses/s): pinflex "
               f"{rate:7.1f} poses/s ({rate_plain:.1f} without mode tracking; max deviation "
               f"from the full mesh {dev:.1e}); OpenSees at equal accuracy ({el_eq} "
               f"elements) {1 / t_eq:7.1f} poses/s -> {rate * t_eq:5.3g}x (on the same mesh "
