@@ -197,10 +197,10 @@ def _solved(qrs: list[tuple[FloatArray, NDArray[np.int64]]], w: FloatArray,
     for R, perm in qrs:
         xo = _upper_solve(R[:rank, :rank], -R[:rank, rank:])
         parts.append(xo[np.argsort(perm[:rank])][:, np.argsort(perm[rank:])])
-    perm = np.sort(qrs[0][1][:rank])
-    slaves = cols[perm]
-    others = cols[np.setdiff1d(np.arange(cols.size), perm)]
-    Xo = (w[:, slaves][:, :, None] * np.stack(parts)) / w[:, others][:, None, :]
+    slaves = cols[np.sort(qrs[0][1][:rank])]
+    others = cols[np.sort(qrs[0][1][rank:])]  # the same at every pose of the split
+    Xo = (w[:, slaves, None] * (np.stack(parts) if len(parts) > 1 else parts[0][None])) \
+        / w[:, None, others]
     ax = np.abs(Xo)
     big = np.maximum(1.0, ax.max(axis=(1, 2), initial=0.0))
     Xo[ax < (1e-14 * big)[:, None, None]] = 0.0
