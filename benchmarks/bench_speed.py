@@ -378,6 +378,16 @@ def main() -> None:
               f"({el_eq} elements) {t_eq * 1e3:7.2f} ms/pose -> {t_eq / t_pf:5.3g}x"
               + target(name, "repeated", t_eq / t_pf)
               + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_pf:.3g}x")
+        # the same poses given at once, as a user with a list of poses can give them
+        # (Analyzer.modes_many: each pose's answer is the one above, bit for bit)
+        t_many, t_eq3 = paired(lambda an=an, ps=ps: an.modes_many(ps),
+                               lambda el=el_eq, f=opensees: f(el), args.repeat)
+        t_many /= len(ps)
+        t_eq = min(t_eq, t_eq3)
+        print(f"  repeated poses given together (Analyzer.modes_many, the same {len(ps)} "
+              f"poses and answers; not the issue's measure): pinflex {t_many * 1e3:7.2f} "
+              f"ms/pose; OpenSees at equal accuracy {t_eq * 1e3:7.2f} ms/pose -> "
+              f"{t_eq / t_many:5.3g}x")
         whole = pinflex.Analyzer(robot, n=N, reduce=False)
         whole.modes(ps[0])
         t_full, t_os2 = paired(lambda an=whole, ps=ps: [an.modes(p) for p in ps],

@@ -52,7 +52,12 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
     assert len(eq) == 2
     for (_, os_err, pf_err), (err, _) in zip(eq, acc, strict=True):
         assert float(os_err) <= float(err) and pf_err == err
-    assert out.count("OpenSees at equal accuracy") == 6  # repeated, one-off, map; each robot
+    # repeated, repeated given together, one-off, map; each robot
+    assert out.count("OpenSees at equal accuracy") == 8
+    assert len(re.findall(r"repeated poses given together \(Analyzer.modes_many, the same 15 "
+                          r"poses and answers; not the issue's measure\): pinflex +[0-9.]+ "
+                          r"ms/pose; OpenSees at equal accuracy +[0-9.]+ ms/pose -> +[0-9.]+x",
+                          out)) == 2
     # a map's way (poses assembled together) against one by one, on the same poses, and
     # where its time goes
     assert len(re.findall(r"map stages per pose \[ms\], 32 poses at a time, 6 modes: loop "
