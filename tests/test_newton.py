@@ -235,3 +235,26 @@ def test_warm_starts_are_per_pose() -> None:
     with pytest.raises(ConfigError, match="q0: 3 starting configurations for 4 poses"):
         solve_poses(robot, poses, q0[:3])
 
+
+
+def test_a_target_on_a_robot_without_closures_is_reached() -> None:
+    """The UR5 has no loop: its target rows are the only ones, their Jacobians taken from
+    the kinematics the closure rows (none) leave. The tool reaches the target point (the
+    Newton stops at 1e-12 times the robot's size; asserted to 1e-9 m), alone and in a batch
+    alike."""
+    import pinocchio as pin
+
+    robot = pinflex.load("ur5flex")
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, solve_pose(robot, None).q)
+    fid = model.getFrameId("tool0")
+    x0, z0 = (float(v) for v in data.oMf[fid].translation[[0, 2]])
+    targets = [Target("tool0", {"x": x0 + dx, "z": z0}) for dx in (0.01, 0.03)]
+    for target, got in zip(targets, solve_poses(robot, targets), strict=True):
+        assert isinstance(got, Pose)
+        _same(got, solve_pose(robot, target))
+        pin.framesForwardKinematics(model, data, got.q)
+        reached = data.oMf[fid].translation
+        assert abs(reached[0] - target.values["x"]) < 1e-9
+        assert abs(reached[2] - target.values["z"]) < 1e-9

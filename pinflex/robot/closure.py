@@ -88,6 +88,8 @@ class Loops:
         k, nc = len(Q), len(self.names)
         cols = np.arange(model.nv) if columns is None else columns
         if not nc:
+            for i in range(k):  # data as :meth:`residuals` leaves it, Jacobians included
+                pin.computeJointJacobians(model, data, Q[i])
             return np.zeros((k, 0, cols.size))
         frame_jacobian, lwa = pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
         frames = self.fb + self.fa

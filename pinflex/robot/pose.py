@@ -207,8 +207,6 @@ def _jacobians(robot: Robot, data: pin.Data, Q: FloatArray,
     out = []
     for i in range(len(Q)):
         Jc = lp.jacobians(model, data, Q[i : i + 1], columns)[0]  # data: Q[i]'s Jacobians
-        if not lp.names:  # no closure: nothing computed yet
-            pin.computeJointJacobians(model, data, Q[i])
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, cols]
         rpy = pin.rpy.matrixToRpy(pin.updateFramePlacement(model, data, fid).rotation)
         Einv = np.linalg.pinv(pin.rpy.computeRpyJacobian(rpy, pin.LOCAL_WORLD_ALIGNED))
