@@ -50,9 +50,7 @@ def rank(values: FloatArray, reference: float | None = None, what: str = "rank")
     thr = RANK_TOL * ref
     near = v[(v > 0.1 * thr) & (v < 10.0 * thr)]
     if near.size and log.isEnabledFor(logging.DEBUG):
-        log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the rank "
-                  "decision is fragile (a near-singular pose)", what,
-                  ", ".join(f"{x:.3g}" for x in near), thr)
+        _log_fragile(what, near, thr)
     return int(np.count_nonzero(v > thr))
 
 
@@ -70,10 +68,15 @@ def ranks(values: FloatArray, what: str = "rank") -> NDArray[np.int64]:
     near = (v > 0.1 * thr[:, None]) & (v < 10.0 * thr[:, None])
     if near.any() and log.isEnabledFor(logging.DEBUG):
         for k in np.flatnonzero(near.any(axis=1)):
-            log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the "
-                      "rank decision is fragile (a near-singular pose)", what,
-                      ", ".join(f"{x:.3g}" for x in v[k, near[k]]), thr[k])
+            _log_fragile(what, v[k, near[k]], float(thr[k]))
     return np.count_nonzero(v > thr[:, None], axis=1).astype(np.int64)
+
+
+def _log_fragile(what: str, near: FloatArray, thr: float) -> None:
+    """The DEBUG line of a rank decision with values ``near`` its threshold ``thr``."""
+    log.debug("%s: value(s) %s within a decade of the rank threshold %.3g: the rank "
+              "decision is fragile (a near-singular pose)", what,
+              ", ".join(f"{x:.3g}" for x in near), thr)
 
 
 def motion_scale(length: float) -> FloatArray:
