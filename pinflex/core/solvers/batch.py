@@ -28,6 +28,7 @@ from pinflex.core.solvers.modal import (
     _lapack,
     _lapack_ok,
     _largest,
+    _scaling,
 )
 
 FloatArray = NDArray[np.float64]
@@ -55,7 +56,7 @@ def solve_many(K: FloatArray, M: FloatArray, n: int) -> list[Eigen | None]:
     if n_p == 0 or N == 0:
         return out
     k = min(n, N)
-    sc = _scalings(K, M)
+    sc = _scaling(K, M)
     d = np.diagonal(K, axis1=1, axis2=2)
     modal = (np.count_nonzero(K, axis=2) == 1) & (d > 0.0)
     lapack = _lapack(K[0], M[0])
@@ -66,16 +67,6 @@ def solve_many(K: FloatArray, M: FloatArray, n: int) -> list[Eigen | None]:
                             strict=True):
                 out[p] = e
     return out
-
-
-def _scalings(K: FloatArray, M: FloatArray) -> FloatArray:
-    """(P, N) :func:`~pinflex.core.solvers.modal._scaling` of each pose, the same numbers."""
-    dm = np.abs(np.diagonal(M, axis1=1, axis2=2))
-    dk = np.abs(np.diagonal(K, axis1=1, axis2=2))
-    big_m = np.maximum(dm.max(axis=1), 1e-300)[:, None]
-    big_k = np.maximum(dk.max(axis=1), 1e-300)[:, None]
-    d = np.where(dm > 1e-14 * big_m, dm, np.where(dk > 0, dk / big_k, 1.0))
-    return 1.0 / np.sqrt(d)
 
 
 def _block(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray,

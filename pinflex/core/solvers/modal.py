@@ -221,14 +221,17 @@ def _split_massless(M: sp.spmatrix | FloatArray, mech: FloatArray) -> tuple[Floa
 
 
 def _scaling(K: FloatArray, M: FloatArray) -> FloatArray:
-    """Symmetric diagonal scaling to a unit mass diagonal.
+    """(..., N) symmetric diagonal scaling to a unit mass diagonal, of (..., N, N) models.
 
     Robots mix tonne platforms with gram parts, metres with radians: scaling keeps
-    LAPACK's accuracy on the low modes.
+    LAPACK's accuracy on the low modes. A leading axis of poses (a map's chunk,
+    :mod:`pinflex.core.solvers.batch`) gives each pose its own, the same numbers.
     """
-    dm, dk = np.abs(np.diag(M)), np.abs(np.diag(K))
-    d = np.where(dm > 1e-14 * max(dm.max(), 1e-300), dm,
-                 np.where(dk > 0, dk / max(dk.max(), 1e-300), 1.0))
+    dm = np.abs(np.diagonal(M, axis1=-2, axis2=-1))
+    dk = np.abs(np.diagonal(K, axis1=-2, axis2=-1))
+    big_m = np.maximum(dm.max(axis=-1, keepdims=True), 1e-300)
+    big_k = np.maximum(dk.max(axis=-1, keepdims=True), 1e-300)
+    d = np.where(dm > 1e-14 * big_m, dm, np.where(dk > 0, dk / big_k, 1.0))
     return 1.0 / np.sqrt(d)
 
 
