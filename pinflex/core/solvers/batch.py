@@ -24,10 +24,9 @@ from pinflex.core.groups import equal_rows
 from pinflex.core.solvers.modal import (
     MODAL_BLOCK_MIN,
     Eigen,
+    _boundary_solve,
     _Lapack,
     _lapack,
-    _lapack_ok,
-    _largest,
     _scaling,
 )
 
@@ -94,19 +93,11 @@ def _block(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray,
     r = 1.0 / np.sqrt(di)
     C = np.empty((n_g, N, N))  # the lower triangle is read (the upper is left as is)
     C[:, nb:, nb:] = Mii * (r[:, :, None] * r[:, None, :])
-    got: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []  # pose, mu, Y_b, Y_i
+    got: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []  # pose, mu, X_b, Y_i
     for g in range(n_g):
-        Lb, info = lp.potrf(Kbb[g], lower=1, clean=1)
-        if info != 0:
-            continue  # solve shifts it
-        Wt = lp.trsm(1.0, Lb, Mb[g].T, side=1, lower=1, trans_a=1)
-        C[g, :nb, :nb] = lp.trsm(1.0, Lb, Wt[:nb], lower=1)
-        C[g, nb:, :nb] = Wt[nb:] * r[g][:, None]
-        mu_g, Y = _largest(C[g], k, lp)
-        Xb, info = lp.trtrs(Lb, Y[:nb], lower=1, trans=1)
-        _lapack_ok(info, "trtrs")
-        if mu_g.size == k:
-            got.append((g, mu_g, Xb, Y[nb:]))
+        one = _boundary_solve(Kbb[g], Mb[g], r[g], C[g], k, lp)
+        if one is not None and one[0].size == k:  # None: not positive definite, solve shifts
+            got.append((g, *one))
     out: list[Eigen | None] = [None] * n_g
     if not got:
         return out

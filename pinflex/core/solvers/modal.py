@@ -417,7 +417,6 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     ``K * outer(sc, sc)`` would, so the pairs are those of the scaled matrices bit for
     bit, in the scaled coordinates.
     """
-    potrf, trtrs = lapack.potrf, lapack.trtrs
     N = K.shape[0]
     d = K.diagonal()
     modal = (np.count_nonzero(K, axis=1) == 1) & (d > 0.0)
@@ -435,7 +434,42 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
         Mb = Mb * np.multiply.outer(sb, sc[order])
         Mii = Mii * np.multiply.outer(si, si)
         di = di * (si * si)
-    Lb, info = potrf(Kbb, lower=1, clean=1)
+    r = 1.0 / np.sqrt(di)
+    C = np.empty((N, N))  # _largest reads the lower triangle (the upper is left as is)
+    C[nb:, nb:] = Mii * np.multiply.outer(r, r)
+    got = _boundary_solve(Kbb, Mb, r, C, k, lapack)
+    if got is None:
+        return None
+    w, Xb, Yi = got
+    V = np.empty((N, w.size))
+    V[b] = Xb
+    V[i] = Yi * r[:, None]
+    return _pairs(w, V, 0.0)
+
+
+def _boundary_solve(Kbb: FloatArray, Mb: FloatArray, r: FloatArray, C: FloatArray, k: int,
+                   lapack: _Lapack) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """One model's LAPACK steps of :func:`_modal_block`, from its blocks.
+
+    Shared by the one-pose path and a map's chunk (:mod:`pinflex.core.solvers.batch`,
+    which takes the blocks of all its poses at once).
+
+    Args:
+        Kbb: (nb, nb) the (scaled) boundary stiffness.
+        Mb: (nb, N) the (scaled) boundary rows of the mass, boundary columns first.
+        r: (N - nb,) ``D^-1/2`` of the modal rows.
+        C: (N, N) the standard form's buffer, its modal block ``C[nb:, nb:]`` set; its
+            boundary columns are written here.
+        k: pairs wanted.
+        lapack: the routines (:func:`_lapack`).
+
+    Returns:
+        The largest ``mu`` of the standard form (ascending, at most ``k``), and their
+        vectors' boundary rows ``L_b^-T Y_b`` and modal rows ``Y_i`` (unscaled by ``r``);
+        None where ``K_bb`` is not positive definite.
+    """
+    nb = Kbb.shape[0]
+    Lb, info = lapack.potrf(Kbb, lower=1, clean=1)
     if info != 0:
         return None
     # the standard form's boundary columns by two triangular solves (BLAS trsm): first
@@ -443,18 +477,12 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     # trtrs did the same in 155 us against 106 on the 6-UPS's 78 boundary rows (one
     # BLAS thread), the same standard form to 5e-21 of its largest entry
     Wt = lapack.trsm(1.0, Lb, Mb.T, side=1, lower=1, trans_a=1)  # (N, nb) M_.b L_b^-T
-    r = 1.0 / np.sqrt(di)
-    C = np.empty((N, N))  # _largest reads the lower triangle (the upper is left as is)
     C[:nb, :nb] = lapack.trsm(1.0, Lb, Wt[:nb], lower=1)
     C[nb:, :nb] = Wt[nb:] * r[:, None]
-    C[nb:, nb:] = Mii * np.multiply.outer(r, r)
-    w, Y = _largest(C, k, lapack)
-    Xb, info = trtrs(Lb, Y[:nb], lower=1, trans=1)
+    mu, Y = _largest(C, k, lapack)
+    Xb, info = lapack.trtrs(Lb, Y[:nb], lower=1, trans=1)
     _lapack_ok(info, "trtrs")
-    V = np.empty((N, w.size))
-    V[b] = Xb
-    V[i] = Y[nb:] * r[:, None]
-    return _pairs(w, V, 0.0)
+    return mu, Xb, Y[nb:]
 
 
 def _lapack_ok(info: int, what: str) -> None:
