@@ -284,13 +284,14 @@ def map_stages(robot: pinflex.Robot, poses: list[dict[str, float]], repeat: int,
 
     Per chunk, the loop closure of all its poses at once (their Newton iterations
     together); per pose, the structure (as in :func:`stages`) and its sized first trial
-    (the chunk's truncations shared); per chunk, the assembly, the eigensolves and the
-    error bounds of all its poses at once. Best of ``repeat`` sweeps per stage.
+    (the chunk's truncations shared); per chunk, the assembly and the error bounds of all
+    its poses at once, and the eigensolves as a map makes them (:func:`eigens`: together up
+    to ``BATCH_ROWS_MAX`` rows, else pose by pose). Best of ``repeat`` sweeps per stage.
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, n, opts)
     names = ("loop closure (together)", "structure at the pose", "sized trial",
-             "assembly (together)", "eigensolve (together)", "error bounds (together)")
+             "assembly (together)", "eigensolve", "error bounds (together)")
     sums = np.zeros((repeat, len(names)))
     with one_blas_thread():
         for r in range(repeat):

@@ -26,11 +26,10 @@ from pinflex.core.autoreduce import (
     solve_auto,
     trial_holds,
 )
-from pinflex.core.solvers.batch import solve_many
+from pinflex.core.solvers.batch import BATCH_ROWS_MAX, solve_many
 from pinflex.core.solvers.modal import Eigen, roundoff_estimates, solve
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
-from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Attachment, Structure
 from pinflex.errors import ClosureError, ConfigError, PinflexError
 from pinflex.options import AUTO, JointStiffness, Options, check_count, make_options
@@ -185,13 +184,14 @@ def eigens(asms: list[Assembly], n: int) -> list[Eigen]:
     """The lowest ``n`` modes of each assembly (poses of a map): the same pairs, bit for bit.
 
     What :func:`solve_structure` solves at each pose. Poses of one size without
-    mechanisms, dense, are solved together (:func:`~pinflex.core.solvers.batch.solve_many`);
-    the others, and those it leaves, alone.
+    mechanisms, dense and small (:data:`~pinflex.core.solvers.batch.BATCH_ROWS_MAX`), are
+    solved together (:func:`~pinflex.core.solvers.batch.solve_many`); the others, and those
+    it leaves, alone.
     """
     out: list[Eigen | None] = [None] * len(asms)
     alike: dict[int, list[int]] = {}
     for k, a in enumerate(asms):
-        if isinstance(a.K, np.ndarray) and not a.mechanisms.shape[1] and a.n <= DENSE_MAX:
+        if isinstance(a.K, np.ndarray) and not a.mechanisms.shape[1] and a.n <= BATCH_ROWS_MAX:
             alike.setdefault(a.n, []).append(k)
     for at in alike.values():
         if len(at) > 1:

@@ -7,8 +7,10 @@ gives for models without mechanisms whose stiffness has a modal block (reduced l
 block's Cholesky factor, the two triangular solves of the standard form, its tridiagonal
 reduction and eigenpairs, the back-substitution); the rest is done for all poses
 together: the scaling, the blocks taken, their products with the scaling, the standard
-form's modal part, the shapes laid out and normalised (a five-bar map's 45 rows: 353 us a
-pose alone, 203-222 us a pose 32 at a time).
+form's modal part, the shapes laid out and normalised.
+
+It pays on small models only (:data:`BATCH_ROWS_MAX`): the stacked arrays of larger ones
+leave the cache between the batch's steps, and each pose solved alone is then faster.
 
 A pose that leaves the common path (another block pattern, a boundary block that is not
 positive definite, another number of pairs kept) is None: the caller solves it with
@@ -32,7 +34,16 @@ from pinflex.core.solvers.modal import (
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["solve_many"]
+__all__ = ["BATCH_ROWS_MAX", "solve_many"]
+
+BATCH_ROWS_MAX = 80
+"""Most rows of a model whose poses are solved together (:func:`pinflex.analysis.eigens`).
+
+Measured on the development machine (2026-12-25, one BLAS thread, best of 7, 32 poses of
+a map's grid, :func:`solve_many` against :func:`~pinflex.core.solvers.modal.solve` pose by
+pose, a time a pose): the five-bar on 45 rows 99 against 139 us, 59 rows 165 against 198,
+73 rows 222 against 250; the 6-UPS on 102 rows 465 against 394, 138 rows 805 against 597
+(chunks of 2 to 8 poses: 672-738 against 616-622), 174 rows 1193 against 942."""
 
 
 def solve_many(K: FloatArray, M: FloatArray, n: int) -> list[Eigen | None]:
@@ -59,10 +70,13 @@ def solve_many(K: FloatArray, M: FloatArray, n: int) -> list[Eigen | None]:
     d = np.diagonal(K, axis1=1, axis2=2)
     modal = (np.count_nonzero(K, axis=2) == 1) & (d > 0.0)
     lapack = _lapack(K[0], M[0])
-    for at in equal_rows(modal):
+    groups = equal_rows(modal)
+    for at in groups:
         mask = modal[at[0]]
         if MODAL_BLOCK_MIN <= np.count_nonzero(mask) < N:
-            for p, e in zip(at, _block(K[at], M[at], d[at], sc[at], mask, k, lapack),
+            # all poses alike (a map's chunk, usually): their arrays as they are, not copied
+            sel = slice(None) if len(groups) == 1 else at
+            for p, e in zip(at, _block(K[sel], M[sel], d[sel], sc[sel], mask, k, lapack),
                             strict=True):
                 out[p] = e
     return out
@@ -86,9 +100,11 @@ def _block(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray,
     nb = b.size
     order = np.concatenate([b, i])
     sb, si = sc[:, b], sc[:, i]
-    Kbb = K[:, b][:, :, b] * (sb[:, :, None] * sb[:, None, :])
-    Mb = M[:, b][:, :, order] * (sb[:, :, None] * sc[:, None, order])
-    Mii = M[:, i][:, :, i] * (si[:, :, None] * si[:, None, :])
+    # blocks by take (rows, then columns), as the one-pose path takes them: fancy indexing
+    # of the stacks took 3 times as long
+    Kbb = K.take(b, 1).take(b, 2) * (sb[:, :, None] * sb[:, None, :])
+    Mb = M.take(b, 1).take(order, 2) * (sb[:, :, None] * sc[:, None, order])
+    Mii = M.take(i, 1).take(i, 2) * (si[:, :, None] * si[:, None, :])
     di = d[:, i] * (si * si)
     r = 1.0 / np.sqrt(di)
     C = np.empty((n_g, N, N))  # the lower triangle is read (the upper is left as is)
