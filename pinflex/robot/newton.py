@@ -64,62 +64,84 @@ def newton_many(problem: Problem, Q0: FloatArray
     p = problem
     Q = np.array(Q0, dtype=float)
     k = Q.shape[0]
-    at = np.arange(k)  # the configurations still iterating: rows ``at`` of Q and R
-    R = p.residuals(Q, at)
+    R = p.residuals(Q, np.arange(k))
     failed: list[np.linalg.LinAlgError | None] = [None] * k
     if R.shape[1] == 0:
         return Q, R, failed
     if k == 1:
         return _newton_one(p, Q, R)
     w_rows = p.w[:, None]
-    Qa, Ra = Q, R  # theirs, compacted
-    WR = p.w * Ra
-    cost = np.add.reduce(WR * WR, axis=1)
-    lam = np.full(k, 1e-6)
+    WR = p.w * R
+    it = _Iterating(np.arange(k), Q, R, WR, np.add.reduce(WR * WR, axis=1), np.full(k, 1e-6))
     count = 0  # Jacobians so far (the same for every configuration still iterating)
     while True:
         # going on: not converged, some step still lowered the cost (lam passes 1e12 when
         # none does, or on a singular matrix), Jacobians left
-        going = (np.maximum.reduce(np.abs(WR), axis=1) >= p.tol) & (lam <= 1e12)
+        going = (np.maximum.reduce(np.abs(it.WR), axis=1) >= p.tol) & (it.lam <= 1e12)
         if count >= p.max_iter:
             going[:] = False
         if not going.all():  # some stop: their rows are final
-            Q[at], R[at] = Qa, Ra
-            at = at[going]
-            Qa, Ra, WR, cost, lam = _rows(going, Qa, Ra, WR, cost, lam)
-            if not at.size:
+            Q[it.at], R[it.at] = it.Q, it.R
+            it.keep(going)
+            if not it.at.size:
                 return Q, R, failed
         count += 1
-        H, G = _normal(p.jacobians(Qa, at), WR, w_rows)
+        H, G = _normal(p.jacobians(it.Q, it.at), it.WR, w_rows)
         DV = np.empty(G.shape)
-        singular = _steps(H.copy(), G, lam, DV, range(at.size))
+        singular = _steps(H.copy(), G, it.lam, DV, range(it.at.size))
         for i, exc in singular:  # this configuration only: it stops
-            failed[at[i]], lam[i] = exc, np.inf
-        trying = np.flatnonzero(np.isfinite(lam)) if singular else None  # None: all
+            failed[it.at[i]], it.lam[i] = exc, np.inf
+        trying = np.flatnonzero(np.isfinite(it.lam)) if singular else None  # None: all
         if trying is None or trying.size:
-            _try(p, at, Qa, Ra, WR, cost, lam, H, G, DV, trying, failed)
+            _try(p, it, H, G, DV, trying, failed)
 
 
-def _try(p: Problem, at: NDArray[np.intp], Qa: FloatArray, Ra: FloatArray, WR: FloatArray,
-         cost: FloatArray, lam: FloatArray, H: FloatArray, G: FloatArray, DV: FloatArray,
-         trying: NDArray[np.intp] | None, failed: list[np.linalg.LinAlgError | None]) -> None:
-    """Take the steps ``DV`` of the rows ``trying`` (None: all), in place.
+@dataclass
+class _Iterating:
+    """The configurations of a batch still iterating, their rows compacted.
 
-    A step that lowers its configuration's cost is taken (``Qa``, ``Ra``, ``WR``, ``cost``
-    updated, ``lam`` divided by 10); one that does not is damped more (``lam`` times 10)
-    and tried again, until ``lam`` passes 1e12.
+    Attributes:
+        at: (a,) which configurations of the batch they are.
+        Q: (a, nq) their configurations. R: (a, m) their residuals.
+        WR: (a, m) their weighted residuals ``w r``. cost: (a,) ``|w r|^2``.
+        lam: (a,) their damping (inf: stopped on a singular matrix).
     """
+
+    at: NDArray[np.intp]
+    Q: FloatArray
+    R: FloatArray
+    WR: FloatArray
+    cost: FloatArray
+    lam: FloatArray
+
+    def keep(self, rows: NDArray[np.bool_]) -> None:
+        """Keep the ``rows`` only (the others have stopped)."""
+        self.at = self.at[rows]
+        self.Q, self.R, self.WR = self.Q[rows], self.R[rows], self.WR[rows]
+        self.cost, self.lam = self.cost[rows], self.lam[rows]
+
+
+def _try(p: Problem, it: _Iterating, H: FloatArray, G: FloatArray, DV: FloatArray,
+         trying: NDArray[np.intp] | None, failed: list[np.linalg.LinAlgError | None]) -> None:
+    """Take the steps ``DV`` of the rows ``trying`` of ``it`` (None: all), in place.
+
+    A step that lowers its configuration's cost is taken (its row of ``it`` updated,
+    ``lam`` divided by 10); one that does not is damped more (``lam`` times 10) and tried
+    again, until ``lam`` passes 1e12. ``H`` (a, nf, nf) and ``G`` (a, nf) are the rows'
+    normal equations, ``failed`` the batch's singular-matrix errors (set here).
+    """
+    at, lam = it.at, it.lam
     rows = slice(None) if trying is None else trying
-    Qn = p.step(Qa[rows], DV[rows])
+    Qn = p.step(it.Q[rows], DV[rows])
     Rn = p.residuals(Qn, at[rows])
     todo = np.arange(at.size) if trying is None else trying
     while True:
         WRn = p.w * Rn
         cn = np.add.reduce(WRn * WRn, axis=1)
-        better = cn < cost[todo]
+        better = cn < it.cost[todo]
         took = todo[better]
-        Qa[took], Ra[took], WR[took], cost[took] = Qn[better], Rn[better], WRn[better], \
-            cn[better]
+        it.Q[took], it.R[took], it.WR[took], it.cost[took] = Qn[better], Rn[better], \
+            WRn[better], cn[better]
         lam[took] = np.maximum(lam[took] / 10.0, 1e-12)
         lam[todo[~better]] *= 10.0
         todo = todo[~better & (lam[todo] <= 1e12)]
@@ -130,7 +152,7 @@ def _try(p: Problem, at: NDArray[np.intp], Qa: FloatArray, Ra: FloatArray, WR: F
         todo = todo[np.isfinite(lam[todo])]
         if not todo.size:
             return
-        Qn = p.step(Qa[todo], DV[todo])
+        Qn = p.step(it.Q[todo], DV[todo])
         Rn = p.residuals(Qn, at[todo])
 
 
@@ -208,11 +230,6 @@ def _steps(A: FloatArray, G: FloatArray, lam: FloatArray, DV: FloatArray,
         except np.linalg.LinAlgError as exc:
             singular.append((i, exc))
     return singular
-
-
-def _rows(keep: NDArray[np.bool_], *arrays: FloatArray) -> tuple[FloatArray, ...]:
-    """The rows ``keep`` of each array."""
-    return tuple(x[keep] for x in arrays)
 
 
 def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
