@@ -26,6 +26,7 @@ from pinflex.core.groups import equal_rows
 from pinflex.core.solvers.modal import (
     MODAL_BLOCK_MIN,
     Eigen,
+    _blocks,
     _boundary_solve,
     _Lapack,
     _lapack,
@@ -97,18 +98,7 @@ def _block(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray,
     """
     n_g, N = K.shape[0], K.shape[1]
     i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
-    nb = b.size
-    order = np.concatenate([b, i])
-    sb, si = sc[:, b], sc[:, i]
-    # blocks by take (rows, then columns), as the one-pose path takes them: fancy indexing
-    # of the stacks took 3 times as long
-    Kbb = K.take(b, 1).take(b, 2) * (sb[:, :, None] * sb[:, None, :])
-    Mb = M.take(b, 1).take(order, 2) * (sb[:, :, None] * sc[:, None, order])
-    Mii = M.take(i, 1).take(i, 2) * (si[:, :, None] * si[:, None, :])
-    di = d[:, i] * (si * si)
-    r = 1.0 / np.sqrt(di)
-    C = np.empty((n_g, N, N))  # the lower triangle is read (the upper is left as is)
-    C[:, nb:, nb:] = Mii * (r[:, :, None] * r[:, None, :])
+    Kbb, Mb, r, C = _blocks(K, M, d, sc, b, i)
     got: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []  # pose, mu, X_b, Y_i
     for g in range(n_g):
         one = _boundary_solve(Kbb[g], Mb[g], r[g], C[g], k, lp)

@@ -423,20 +423,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     if not MODAL_BLOCK_MIN <= np.count_nonzero(modal) < N:
         return None
     i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
-    nb = b.size
-    order = np.concatenate([b, i])  # the boundary rows first, as C is laid out
-    # blocks by take (rows, then columns): a third of the cost of np.ix_ indexing here
-    Kbb, Mb, Mii, di = (K.take(b, 0).take(b, 1), M.take(b, 0).take(order, 1),
-                        M.take(i, 0).take(i, 1), d[i])
-    if sc is not None:
-        sb, si = sc[b], sc[i]
-        Kbb = Kbb * np.multiply.outer(sb, sb)
-        Mb = Mb * np.multiply.outer(sb, sc[order])
-        Mii = Mii * np.multiply.outer(si, si)
-        di = di * (si * si)
-    r = 1.0 / np.sqrt(di)
-    C = np.empty((N, N))  # _largest reads the lower triangle (the upper is left as is)
-    C[nb:, nb:] = Mii * np.multiply.outer(r, r)
+    Kbb, Mb, r, C = _blocks(K, M, d, sc, b, i)
     got = _boundary_solve(Kbb, Mb, r, C, k, lapack)
     if got is None:
         return None
@@ -445,6 +432,42 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     V[b] = Xb
     V[i] = Yi * r[:, None]
     return _pairs(w, V, 0.0)
+
+
+def _blocks(K: FloatArray, M: FloatArray, d: FloatArray, sc: FloatArray | None,
+            b: NDArray[np.intp], i: NDArray[np.intp]
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The blocks :func:`_boundary_solve` starts from, of one model or of a stack of them.
+
+    Args:
+        K: (..., N, N) stiffnesses (unscaled).
+        M: (..., N, N) masses.
+        d: (..., N) the stiffnesses' diagonals.
+        sc: (..., N) the scalings of :func:`_scaling`, or None (unscaled).
+        b: the boundary rows, ascending (alike for the stack).
+        i: the modal rows, ascending.
+
+    Returns:
+        ``K_bb``, the boundary rows of ``M`` (boundary columns first), ``D^-1/2`` of the
+        modal rows, and the standard form's buffer with its modal block set: scaled
+        entries multiplied by the same ``sc_p sc_q`` as ``K * outer(sc, sc)`` would.
+    """
+    nb = b.size
+    order = np.concatenate([b, i])  # the boundary rows first, as C is laid out
+    # blocks by take (rows, then columns): a third of the cost of np.ix_ indexing for one
+    # model, and of fancy indexing for a stack
+    Kbb, Mb = K.take(b, -2).take(b, -1), M.take(b, -2).take(order, -1)
+    Mii, di = M.take(i, -2).take(i, -1), d.take(i, -1)
+    if sc is not None:  # (take, not sc[..., b]: a quarter of its cost on one model)
+        sb, si = sc.take(b, -1), sc.take(i, -1)
+        Kbb = Kbb * (sb[..., :, None] * sb[..., None, :])
+        Mb = Mb * (sb[..., :, None] * sc.take(order, -1)[..., None, :])
+        Mii = Mii * (si[..., :, None] * si[..., None, :])
+        di = di * (si * si)
+    r = 1.0 / np.sqrt(di)
+    C = np.empty(K.shape)  # _largest reads the lower triangle (the upper is left as is)
+    C[..., nb:, nb:] = Mii * (r[..., :, None] * r[..., None, :])
+    return Kbb, Mb, r, C
 
 
 def _boundary_solve(Kbb: FloatArray, Mb: FloatArray, r: FloatArray, C: FloatArray, k: int,
