@@ -101,7 +101,7 @@ def _axes(J: FloatArray, P: FloatArray, p: Plan) -> FloatArray:
     """
     D = P[p.column_rows]
     D = D * (np.abs(D).sum(axis=1) >= 1e-14)[:, None]  # coincident points (round-off): none
-    return offset_columns(J[:, p.columns], D)
+    return offset_columns(J.take(p.columns, 1), D)
 
 
 def _beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options) -> list[Beam]:

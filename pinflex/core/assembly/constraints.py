@@ -131,8 +131,8 @@ class ClosureProgram:
         C = np.zeros((*V.shape[:-2], self.n_rows, n_z))
         if self.src.size:
             P = points
-            W = offset_columns(V[..., self.src], offsets(P[..., self.d[0], :],
-                                                         P[..., self.d[1], :])[..., self.side, :])
+            d = offsets(P.take(self.d[0], -2), P.take(self.d[1], -2)).take(self.side, -2)
+            W = offset_columns(V.take(self.src, -1), d)
             C[..., self.rows_a, self.z_a] = W[..., self.k_a, self.at_a]
             C[..., self.rows_b, self.z_b] -= W[..., self.k_b, self.at_b]
         return C

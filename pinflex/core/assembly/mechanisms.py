@@ -61,8 +61,8 @@ class RigidRows:
         S = np.zeros((*points.shape[:-2], self.rows.size, n_t))
         S[..., self.unit_at, self.unit_t] = 1.0
         if self.t.size:
-            d = offsets(points[..., self.node_pt, :], points[..., self.joint_pt, :])
-            S[..., self.node_at, self.t] = offset_columns(axes[..., self.h], d)
+            d = offsets(points.take(self.node_pt, -2), points.take(self.joint_pt, -2))
+            S[..., self.node_at, self.t] = offset_columns(axes.take(self.h, -1), d)
         return S
 
 
@@ -187,7 +187,7 @@ class MechanismProgram:
         n_t = self.free_z.size
         if closure_rows.shape[0]:
             S = self.closure.fill(pose, n_t)
-            C = closure_rows[:, self.closure.rows] @ S
+            C = closure_rows.take(self.closure.rows, 1) @ S
         else:
             C = np.zeros((0, n_t))
         N = null_space(C, z_scale[self.free_z], what="mechanism rank test")

@@ -241,9 +241,9 @@ class AssemblyPlan:
         """(...,) True where an ``"elements"`` link has an element of (about) zero length."""
         if not self.seg_of.size:
             return np.zeros(points.shape[:-2], dtype=bool)
-        seg = np.linalg.norm(points[..., self.seg[1], :] - points[..., self.seg[0], :], axis=-1)
+        seg = np.linalg.norm(points.take(self.seg[1], -2) - points.take(self.seg[0], -2), axis=-1)
         top = np.maximum(np.maximum.reduceat(seg, self.seg_start, axis=-1), 1.0)
-        return np.any(seg <= 1e-9 * top[..., self.seg_of], axis=-1)
+        return np.any(seg <= 1e-9 * top.take(self.seg_of, -1), axis=-1)
 
 
 def _warn_modal_condensed(s: Structure, condensed_on: set[str]) -> None:

@@ -149,11 +149,11 @@ class PointTable:
         """(..., n_picks) :meth:`picks` at a pose or at poses (``points``: (..., n_points, 3))."""
         if self.pick_start.size == 0:
             return np.zeros((*points.shape[:-2], 0), dtype=np.int64)
-        d = points[..., self.pick_nodes, :] - points[..., self.pick_points, :]
+        d = points.take(self.pick_nodes, -2) - points.take(self.pick_points, -2)
         d2 = np.einsum("...ij,...ij->...i", d, d)
         low = np.minimum.reduceat(d2, self.pick_start, axis=-1)
         # the first candidate at the lowest distance of each pick
-        at = np.where(d2 == low[..., self.pick_of], np.arange(d2.shape[-1]), d2.shape[-1])
+        at = np.where(d2 == low.take(self.pick_of, -1), np.arange(d2.shape[-1]), d2.shape[-1])
         return (np.minimum.reduceat(at, self.pick_start, axis=-1)
                 - self.pick_start).astype(np.int64)
 

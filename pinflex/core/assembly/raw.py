@@ -173,23 +173,23 @@ class Projection:
             kept = self._places[key] = self._placement(elim)
         at, dump = kept
         lead = V.shape[:-2]
-        val: list[FloatArray] = [stiffness[..., self.spring_at]]
+        val: list[FloatArray] = [stiffness.take(self.spring_at, -1)]
         for g in self.beams:
             KM = stacks[g.stack[0]]
             if g.stack[1] is not None:
-                KM = KM[..., g.stack[1], :, :]
+                KM = KM.take(g.stack[1], -3)
             nb, ke = g.cols.shape
             # (..., 1, nb, 6, ke): each link's entry block, alike for K and M
-            A = V[..., g.cols.ravel()].reshape(*lead, 1, 6, nb, ke).swapaxes(-3, -2)
-            KT = np.concatenate([KM[..., g.entry] @ A, KM[..., g.other]], axis=-1)
-            top = A.swapaxes(-1, -2) @ KT[..., g.entry, :]
-            blk = np.concatenate([top, KT[..., g.other, :]], axis=-2)
+            A = V.take(g.cols.ravel(), -1).reshape(*lead, 1, 6, nb, ke).swapaxes(-3, -2)
+            KT = np.concatenate([KM.take(g.entry, -1) @ A, KM.take(g.other, -1)], axis=-1)
+            top = A.swapaxes(-1, -2) @ KT.take(g.entry, -2)
+            blk = np.concatenate([top, KT.take(g.other, -2)], axis=-2)
             blk = 0.5 * (blk + blk.swapaxes(-1, -2))
             val += [blk[..., 0, :, :, :].reshape(*lead, -1),
                     blk[..., 1, :, :, :].reshape(*lead, -1)]
         for rg in self.rigid:
             nb, k = rg.cols.shape
-            A = V[..., rg.cols.ravel()].reshape(*lead, 6, nb, k).swapaxes(-3, -2)
+            A = V.take(rg.cols.ravel(), -1).reshape(*lead, 6, nb, k).swapaxes(-3, -2)
             Mb = _rigid_masses(ss, rg.index)
             blk = A.swapaxes(-1, -2) @ (Mb if lead else Mb[0]) @ A
             val.append((0.5 * (blk + blk.swapaxes(-1, -2))).reshape(*lead, -1))
@@ -264,11 +264,11 @@ def _correct(KM: FloatArray, AS: FloatArray, X: FloatArray) -> None:
          else np.zeros(0, dtype=np.int64))
     if not c.size:
         return
-    Xc = X[..., None, :, c]  # (..., 1, r, |c|)
+    Xc = X.take(c, -1)[..., None, :, :]  # (..., 1, r, |c|)
     Dt = Xc.swapaxes(-1, -2) @ AS[..., :n_q]  # (..., 2, |c|, n_q)
-    rows = KM[..., c, :] + Dt
-    cc = Dt[..., c].swapaxes(-1, -2) + Xc.swapaxes(-1, -2) @ (AS[..., n_q:] @ Xc)
-    cc = rows[..., c] + cc
+    rows = KM.take(c, -2) + Dt
+    cc = Dt.take(c, -1).swapaxes(-1, -2) + Xc.swapaxes(-1, -2) @ (AS[..., n_q:] @ Xc)
+    cc = rows.take(c, -1) + cc
     rows[..., c] = 0.5 * (cc + cc.swapaxes(-1, -2))
     KM[..., c, :] = rows
     KM[..., c] = rows.swapaxes(-1, -2)

@@ -67,13 +67,13 @@ def tree_blocks(prog: TreeProgram, points: FloatArray, axes: FloatArray) -> Floa
     V = np.empty((*lead, *prog.v_init.shape))
     V[...] = prog.v_init
     for lv in prog.levels:
-        D = offsets(points[..., lv.d[0], :], points[..., lv.d[1], :]).reshape(*lead, 3, -1, 3)
+        D = offsets(points.take(lv.d[0], -2), points.take(lv.d[1], -2)).reshape(*lead, 3, -1, 3)
         U = np.empty((*lead, 6, lv.dst.size))  # d1, d2, d3 per joint: D[..., k, :, :]
         if lv.src.size:
-            W = offset_columns(V[..., lv.src], D[..., 0, lv.port_j, :])
-            U[..., lv.port_at] = offset_columns(W, D[..., 1, lv.port_j, :])
-        U[..., lv.theta_at] = axes[..., lv.theta_h]
-        V[..., lv.dst] = offset_columns(U, D[..., 2, lv.seg_j, :])
+            W = offset_columns(V.take(lv.src, -1), D[..., 0, :, :].take(lv.port_j, -2))
+            U[..., lv.port_at] = offset_columns(W, D[..., 1, :, :].take(lv.port_j, -2))
+        U[..., lv.theta_at] = axes.take(lv.theta_h, -1)
+        V[..., lv.dst] = offset_columns(U, D[..., 2, :, :].take(lv.seg_j, -2))
     return V
 
 
@@ -111,7 +111,7 @@ def dense_maps(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination,
     pos[m] = np.arange(n_q)
     T = np.zeros((*lead, n_raw, n_q))
     T[..., prog.z_raw[m], np.arange(n_q)] = 1.0
-    vals = V[..., prog.blk_v]
+    vals = V.take(prog.blk_v, -1)
     q = pos[prog.blk_z]
     master = q >= 0
     T[..., prog.blk_rows[master], q[master]] = vals[..., master]
