@@ -347,7 +347,7 @@ def _problem(robot: Robot, data: pin.Data, scale: float, targets: list[Target] |
     ``targets``: one per pose (the same frame and keys), or None (no target).
     """
     model = robot.model
-    free = np.flatnonzero(~held)
+    free = (~held).nonzero()[0]
     lp = loops(robot)
 
     def residuals(Q: FloatArray, index: NDArray[np.intp]) -> FloatArray:

@@ -123,9 +123,11 @@ def dense_maps(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination,
         rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
         cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
         data = np.concatenate([np.ones((*lead, sl.size)), vals[..., slave]], axis=-1)
-        hit = np.unique(rows)
+        hit_at = np.zeros(n_raw, dtype=bool)  # the rows hit, sorted, without np.unique
+        hit_at[rows] = True
+        hit = hit_at.nonzero()[0]
         S = np.zeros((*lead, hit.size, sl.size))
-        S[..., np.searchsorted(hit, rows), cols] = data
+        S[..., np.cumsum(hit_at)[rows] - 1, cols] = data  # each row's place in hit
         if hit.size == n_raw:
             T += S @ X
         else:

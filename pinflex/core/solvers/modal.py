@@ -197,13 +197,13 @@ def _check_definite(w: FloatArray) -> None:
     if not w.size:
         return
     scale = max(float(np.abs(w).max()), 1e-300)
-    bad = np.flatnonzero(w < -1e-8 * scale)
+    bad = (w < -1e-8 * scale).nonzero()[0]
     if bad.size:
         raise AnalysisError(
             f"the stiffness matrix is indefinite: eigenvalue omega^2 = {w[bad[0]]:.6g} "
             f"rad^2/s^2 < 0 (mode {bad[0] + 1}); check super-element stiffness files"
         )
-    tiny = np.flatnonzero(w < 0.0)
+    tiny = (w < 0.0).nonzero()[0]
     if tiny.size:
         log.warning("%d eigenvalue(s) slightly below zero (round-off, >= %.3g rad^2/s^2) "
                     "reported as 0 Hz", tiny.size, float(w.min()))
@@ -422,7 +422,7 @@ def _modal_block(K: FloatArray, M: FloatArray, k: int, lapack: _Lapack,
     modal = (np.count_nonzero(K, axis=1) == 1) & (d > 0.0)
     if not MODAL_BLOCK_MIN <= np.count_nonzero(modal) < N:
         return None
-    i, b = np.flatnonzero(modal), np.flatnonzero(~modal)
+    i, b = modal.nonzero()[0], (~modal).nonzero()[0]
     Kbb, Mb, r, C = _blocks(K, M, d, sc, b, i)
     got = _boundary_solve(Kbb, Mb, r, C, k, lapack)
     if got is None:
