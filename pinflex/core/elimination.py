@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -174,7 +175,7 @@ def eliminate_many(C: FloatArray, col_scale: FloatArray) -> list[Elimination]:
             got = _solved([qrs[n] for n in at], w[ks[at]], cols, int(ranks[at[0]]), n_z, m)
             for k, e in zip(ks[at], got, strict=True):
                 out[k] = e
-    return [e for e in out if e is not None]
+    return cast("list[Elimination]", out)  # every pose set above: none is dropped
 
 
 def _solved(qrs: list[tuple[FloatArray, NDArray[np.int64]]], w: FloatArray,
