@@ -119,7 +119,8 @@ def test_assemble_many_of_poses_in_two_partitions_and_in_turns(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # The 6-UPS over the benchmark's grid (benchmarks/bench_speed.py): its closure
     # elimination picks two master-slave partitions (measured), assembled apart; with a
-    # memory bound of one pose, the poses are assembled one at a time: the same numbers.
+    # cache bound of one pose, each partition's poses are projected one at a time, and with
+    # a memory bound of one pose, assembled one at a time: the same numbers.
     robot = pinflex.load("stewart")
     opts = make_options(None, reduce=False)
     grid = np.linspace(-0.02, 0.02, 6)
@@ -128,8 +129,10 @@ def test_assemble_many_of_poses_in_two_partitions_and_in_turns(
     ref = [assemble(s, "exact", plans=robot.cache) for s in ss]
     assert len({a.elimination.slaves.tobytes() for a in ref}) == 2
     together = assemble_many(ss, "exact", robot.cache)
+    monkeypatch.setattr(batch, "CACHE_BYTES", 1)  # projected one pose at a time
+    turns = assemble_many(ss, "exact", robot.cache)
     monkeypatch.setattr(batch, "BATCH_BYTES", 1)
-    for got in (together, assemble_many(ss, "exact", robot.cache)):
+    for got in (together, turns, assemble_many(ss, "exact", robot.cache)):
         for a, b in zip(ref, got, strict=True):
             np.testing.assert_array_equal(a.K, b.K)
             np.testing.assert_array_equal(a.M, b.M)

@@ -18,7 +18,7 @@ local matrices differ from pose to pose.
 
 from __future__ import annotations
 
-from collections.abc import MutableMapping, Sequence
+from collections.abc import Iterable, Iterator, MutableMapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -30,7 +30,7 @@ from pinflex.core.assembly.links import BeamMatrices, beam_axes, rotate_group
 from pinflex.core.assembly.plan import AssemblyPlan, cached_plans, check_formulation
 from pinflex.core.assembly.points import PoseArrays
 from pinflex.core.assembly.tree import TreeBuilder, dense_maps, tree_blocks, z_scales
-from pinflex.core.elimination import eliminate_many
+from pinflex.core.elimination import Elimination, eliminate_many
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Structure
 
@@ -112,7 +112,7 @@ def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
         if e.masters.size <= DENSE_MAX:
             partitions.setdefault(e.slaves.tobytes(), []).append(k)
     stiffness = np.stack([p.stiffness for p in poses])
-    for ks in partitions.values():
+    for ks in _turns(partitions.values(), plan, elims):
         e0 = elims[ks[0]]
         X = np.stack([elims[k].X for k in ks])
         at = np.array(ks)
@@ -131,6 +131,33 @@ def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
                             {b.name: mats[b.name] for b in s.beams}, K[n], M[n], T[n],
                             float(length[k]), rigid=bool(rigid[k]))
     return out
+
+
+CACHE_BYTES = 3 * 2**20
+"""Most bytes the projected ``K``, ``M`` and dense maps of poses projected together take: a
+partition's poses are projected in turns of that size (:func:`_turns`). Above the processor's
+caches the projection is bound by memory: on the development machine (2 MiB of L2, 32 MiB of
+L3 shared with other machines' jobs) the 6-UPS's 32 map poses took 453-572 us a pose at once
+and 173-221 us in turns of 4 (the same bits); the five-bar's gained nothing from turns of fewer
+than 8 (``benchmarks/HISTORY.md``)."""
+
+
+def _working_bytes(plan: AssemblyPlan, e: Elimination) -> int:
+    """What one pose of a partition writes when projected [bytes].
+
+    Its ``K`` and ``M`` with their slave rows (one buffer), and its dense map.
+    """
+    n_q, r = e.masters.size, e.slaves.size
+    return 8 * (2 * n_q * n_q + 2 * r * plan.tree.n_z + plan.layout.n_raw * n_q)
+
+
+def _turns(parts: Iterable[list[int]], plan: AssemblyPlan, elims: list[Elimination]
+           ) -> Iterator[list[int]]:
+    """Each partition's poses in turns of :data:`CACHE_BYTES` (at least one pose a turn)."""
+    for part in parts:
+        step = max(1, CACHE_BYTES // _working_bytes(plan, elims[part[0]]))
+        for k in range(0, len(part), step):
+            yield part[k : k + step]
 
 
 def _stacks(ss: list[Structure], groups: Sequence[tuple[int, ...]]
