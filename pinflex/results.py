@@ -199,7 +199,7 @@ class ModalResult:
             n: number of modes (default: all; more than there are gives all).
         """
         k = self.frequencies_hz.size if n is None else max(0, min(n, self.frequencies_hz.size))
-        return self._nodes(np.asarray(self.assembly.T @ self.shapes[:, :k]))
+        return self.assembly.raw_rows(self.shapes[:, :k], self.assembly.layout.node_rows)
 
     def _nodes(self, X: FloatArray) -> FloatArray:
         """The rows of raw ``X`` (n_raw, ...) without the reduced links' internal ones."""

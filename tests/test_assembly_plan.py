@@ -201,3 +201,25 @@ def test_rank_test_is_made_at_every_pose(formulation):
     assert bent.mechanisms.shape[1] == 0
     assert singular.mechanisms.shape[1] == 1
     _same(singular, assemble(_two_links(straight=True), formulation))
+
+
+@pytest.mark.parametrize("name", ["2prrr", "3t1r", "fivebar", "stewart", "ur5flex"])
+@pytest.mark.parametrize("options", [{}, {"reduce": False}, {"formulation": "condensed"}])
+def test_raw_rows_are_rows_of_the_dense_map(name: str, options: dict[str, Any]) -> None:
+    # Assembly.raw_rows (what the error bounds and a map's mode tracking take at every
+    # pose) is T[rows] @ Q without the dense map T: the same to rounding (its sums are
+    # taken in another order), for every row set the library asks and any other.
+    robot = pinflex.load(name)
+    opts = Options(**options)
+    s = structure_at(robot, solve_pose(robot, None).q, opts)
+    a = assemble(s, opts.formulation, plans=robot.cache)
+    T = np.asarray(dense(a.T))
+    Q = np.random.default_rng(7).standard_normal((a.n, 5))
+    ref = T @ Q
+    picks = np.random.default_rng(3).permutation(T.shape[0])[: T.shape[0] // 3]
+    for rows in (np.arange(T.shape[0]), a.layout.node_rows, np.sort(picks), picks[:1],
+                 np.zeros(0, dtype=np.int64)):
+        got = a.raw_rows(Q, rows)
+        assert got.shape == (rows.size, 5)
+        np.testing.assert_allclose(got, ref[rows], rtol=0.0,
+                                   atol=1e-13 * max(1.0, float(np.abs(ref).max())))

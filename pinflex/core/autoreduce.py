@@ -121,13 +121,13 @@ def _motions_many(asms: list[Assembly], shapes: list[FloatArray]
     nb = nbs[0]
     if nbs.count(nb) == len(nbs):  # links with as many attachment nodes: one block
         rows = (starts[:, None] + np.arange(nb)).ravel()
-        ub = np.array([x.T[rows] @ v for x, v in zip(asms, shapes, strict=True)]).reshape(
+        ub = np.array([x.raw_rows(v, rows) for x, v in zip(asms, shapes, strict=True)]).reshape(
             len(asms), len(links), nb // 3, 3, n)  # world axes, one product per pose
         ul = np.matmul(R[:, :, None], ub).reshape(len(asms), len(links), nb, n)
         return links, np.ascontiguousarray(ul.transpose(1, 2, 0, 3)).reshape(
             len(links), nb, -1)
     rows = np.concatenate([np.arange(o, o + k) for o, k in zip(starts, nbs, strict=True)])
-    ub = np.array([np.asarray(x.T[rows] @ v) for x, v in zip(asms, shapes, strict=True)]
+    ub = np.array([x.raw_rows(v, rows) for x, v in zip(asms, shapes, strict=True)]
                   ).reshape(len(asms), -1, 3, n)
     flat = np.matmul(np.repeat(R, [k // 3 for k in nbs], axis=1), ub).reshape(len(asms), -1, n)
     ends = np.cumsum(nbs)
@@ -261,7 +261,7 @@ def _estimates(asms: list[Assembly], omega2: FloatArray, shapes: list[FloatArray
             nb, r = U.shape[0], red.V.shape[1]
             offs = np.array([layout.beam_offset[names[i]] for i in at]) + nb + k
             rows = (offs[:, None] + np.arange(r)).ravel()
-            Z = np.array([np.asarray(x.T[rows] @ v) for x, v in zip(asms, shapes, strict=True)])
+            Z = np.array([x.raw_rows(v, rows) for x, v in zip(asms, shapes, strict=True)])
             res = (Z.reshape(n_p, len(at), r, n).transpose(2, 1, 0, 3).reshape(r, -1), theta)
         q, cut = _forms(red, U, len(at), k, res)
         qs = q.sum(axis=0)

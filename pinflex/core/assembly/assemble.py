@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import MutableMapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, cast
 
 import numpy as np
@@ -60,7 +61,7 @@ class Assembly:
             up to :data:`~pinflex.core.storage.DENSE_MAX` coordinates, scipy.sparse
             CSR above (use :func:`~pinflex.core.storage.dense` for an array either way).
         M: (n, n) mass (dense or sparse as ``K``).
-        T: (n_raw, n) map raw = T q (dense for small models, sparse above, as ``K``).
+        _T: (n_raw, n) map raw = T q when assembled sparse, else None (see ``T``).
         _K_raw: sparse raw stiffness when assembled sparse, else None (see ``K_raw``).
         _M_raw: sparse raw mass when assembled sparse, else None (see ``M_raw``).
         beam_mats: element matrices of each beam (for energies and recovery).
@@ -76,7 +77,7 @@ class Assembly:
     layout: Layout
     K: FloatArray | sp.csr_matrix
     M: FloatArray | sp.csr_matrix
-    T: FloatArray | sp.csr_matrix
+    _T: sp.csr_matrix | None
     _K_raw: sp.csr_matrix | None
     beam_mats: dict[str, BeamMatrices]
     mechanisms: FloatArray
@@ -87,6 +88,27 @@ class Assembly:
     _M_raw: sp.csr_matrix | None
     builder: TreeBuilder = field(repr=False, compare=False)
     elimination: Elimination = field(repr=False, compare=False)
+
+    @cached_property
+    def T(self) -> FloatArray | sp.csr_matrix:
+        """(n_raw, n) map raw = T q: sparse when assembled sparse, else dense, made on first use.
+
+        A pose's analysis needs a few of its rows only (:meth:`raw_rows`); the 6-UPS's
+        dense map is 298 KB, two fifths of what its assembly held when it was always made.
+        """
+        if self._T is not None:
+            return self._T
+        return self.builder.dense_map(self.elimination)
+
+    def raw_rows(self, Q: FloatArray, rows: NDArray[np.int64]) -> FloatArray:
+        """(len(rows), k) raw displacements at ``rows`` of q-vectors ``Q`` (n, k): ``T[rows] Q``.
+
+        Without the dense map (:func:`~pinflex.core.assembly.tree.raw_rows`) when assembled
+        dense, whether or not :attr:`T` was made (the same numbers either way).
+        """
+        if self._T is not None:
+            return np.asarray(self._T[rows] @ Q)
+        return self.builder.raw_rows(self.elimination, Q, rows)
 
     @property
     def K_raw(self) -> sp.csr_matrix:
@@ -175,11 +197,12 @@ def assemble(s: Structure, formulation: str = "exact", plan: AssemblyPlan | None
     if plan.condensation is not None:
         C = np.vstack([closures, *plan.condensation.rows(s, builder, mats)])
     elim = eliminate(C, builder.z_scale)
-    T: FloatArray | sp.csr_matrix
+    T: sp.csr_matrix | None
     if elim.masters.size <= DENSE_MAX and all(st is not None for st in stacks):
-        # Small models (a robot at one pose): dense T; K = P^T (sum of T_b^T K_b T_b) P.
+        # Small models (a robot at one pose): K = P^T (sum of T_b^T K_b T_b) P; the dense
+        # T = elim.apply(builder.dense_tree()) is made on demand (Assembly.T).
         # (A link of more than DENSE_MAX DOFs, kept sparse, is assembled sparse.)
-        T = builder.dense_map(elim)  # = elim.apply(builder.dense_tree())
+        T = None
         K, M = plan.projection.generalised(s, builder, cast("list[FloatArray]", stacks),
                                            pose.stiffness, elim)
         K_raw = M_raw = None
@@ -198,7 +221,7 @@ def assemble(s: Structure, formulation: str = "exact", plan: AssemblyPlan | None
 def finish(s: Structure, formulation: str, plan: AssemblyPlan, pose: PoseArrays,
            closures: FloatArray, builder: TreeBuilder, elim: Elimination,
            mats: dict[str, BeamMatrices], K: FloatArray | sp.csr_matrix,
-           M: FloatArray | sp.csr_matrix, T: FloatArray | sp.csr_matrix, length: float,
+           M: FloatArray | sp.csr_matrix, T: sp.csr_matrix | None, length: float,
            K_raw: sp.csr_matrix | None = None, M_raw: sp.csr_matrix | None = None,
            rigid: bool = False) -> Assembly:
     """The :class:`Assembly` of assembled numbers, with the pose's rank test (mechanisms).
@@ -217,7 +240,7 @@ def finish(s: Structure, formulation: str, plan: AssemblyPlan, pose: PoseArrays,
         layout=plan.layout,
         K=K,
         M=M,
-        T=T,
+        _T=T,
         _K_raw=K_raw,
         _M_raw=M_raw,
         beam_mats=mats,

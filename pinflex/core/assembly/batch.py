@@ -4,11 +4,11 @@
 ``[assemble(s, formulation, plans=plans) for s in structures]`` gives, the same numbers
 bit for bit (tests/test_batch.py), with the dense assembly's arithmetic done for all
 poses of one plan together: the tree blocks (:func:`~pinflex.core.assembly.tree.tree_blocks`),
-the closure rows, the links' rotation to each pose, the dense map and the projected ``K``
-and ``M`` (one ``bincount`` over all poses of one partition). What stays per pose is what
-depends on the pose's numbers: the plan's checks, the closure elimination's LAPACK calls
-(a pivoted QR and a triangular solve, :func:`~pinflex.core.elimination.eliminate_many`)
-and the rank test.
+the closure rows, the links' rotation to each pose and the projected ``K`` and ``M`` (one
+``bincount`` over the poses of one partition, in turns that stay in the caches). What stays
+per pose is what depends on the pose's numbers: the plan's checks, the closure
+elimination's LAPACK calls (a pivoted QR and a triangular solve,
+:func:`~pinflex.core.elimination.eliminate_many`) and the rank test.
 
 The structures that leave the common case are assembled one by one with
 :func:`~pinflex.core.assembly.assemble.assemble`: the condensed formulation, a link kept
@@ -29,7 +29,7 @@ from pinflex.core.assembly.assemble import Assembly, assemble, finish
 from pinflex.core.assembly.links import BeamMatrices, beam_axes, rotate_group
 from pinflex.core.assembly.plan import AssemblyPlan, cached_plans, check_formulation
 from pinflex.core.assembly.points import PoseArrays
-from pinflex.core.assembly.tree import TreeBuilder, dense_maps, tree_blocks, z_scales
+from pinflex.core.assembly.tree import TreeBuilder, tree_blocks, z_scales
 from pinflex.core.elimination import Elimination, eliminate_many
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Structure
@@ -116,7 +116,6 @@ def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
         e0 = elims[ks[0]]
         X = np.stack([elims[k].X for k in ks])
         at = np.array(ks)
-        T = dense_maps(prog, layout.n_raw, V[at], e0, X)
         group = [st[at] for st in stacks]
         K, M = plan.projection.generalised_of([ss[k] for k in ks], V[at], group,
                                               stiffness[at], e0, X)
@@ -128,27 +127,28 @@ def _together(ss: list[Structure], found: list[tuple[AssemblyPlan, PoseArrays]],
                     mats[s.beams[i].name] = BeamMatrices(g[n, 0, b], g[n, 1, b])
             builder = TreeBuilder.of_arrays(s, layout, prog, V[k], zs[k])
             out[k] = finish(s, formulation, plan, poses[k], C[k], builder, elims[k],
-                            {b.name: mats[b.name] for b in s.beams}, K[n], M[n], T[n],
+                            {b.name: mats[b.name] for b in s.beams}, K[n], M[n], None,
                             float(length[k]), rigid=bool(rigid[k]))
     return out
 
 
 CACHE_BYTES = 3 * 2**20
-"""Most bytes the projected ``K``, ``M`` and dense maps of poses projected together take: a
-partition's poses are projected in turns of that size (:func:`_turns`). Above the processor's
+"""Most bytes the projected ``K`` and ``M`` of poses projected together take: a partition's
+poses are projected in turns of that size (:func:`_turns`). Above the processor's
 caches the projection is bound by memory: on the development machine (2 MiB of L2, 32 MiB of
 L3 shared with other machines' jobs) the 6-UPS's 32 map poses took 453-572 us a pose at once
-and 173-221 us in turns of 4 (the same bits); the five-bar's gained nothing from turns of fewer
-than 8 (``benchmarks/HISTORY.md``)."""
+and 173-221 us in turns of 4, when each pose also wrote its dense map (the same bits); the
+five-bar's gained nothing from turns of fewer than 8 (``benchmarks/HISTORY.md``). Without
+the dense maps a 6-UPS pose writes 350 KB: turns of 8."""
 
 
 def _working_bytes(plan: AssemblyPlan, e: Elimination) -> int:
     """What one pose of a partition writes when projected [bytes].
 
-    Its ``K`` and ``M`` with their slave rows (one buffer), and its dense map.
+    Its ``K`` and ``M`` with their slave rows: one buffer.
     """
     n_q, r = e.masters.size, e.slaves.size
-    return 8 * (2 * n_q * n_q + 2 * r * plan.tree.n_z + plan.layout.n_raw * n_q)
+    return 8 * (2 * n_q * n_q + 2 * r * plan.tree.n_z)
 
 
 def _turns(parts: Iterable[list[int]], plan: AssemblyPlan, elims: list[Elimination]

@@ -10,7 +10,7 @@ applies them per pose.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,60 @@ def frozen(x: Any, dtype: Any = np.int64) -> NDArray[Any]:
     return a
 
 
+PICKS_KEPT = 8
+"""Row sets a :class:`TreeProgram` keeps the :class:`RowPick` of (the error bounds' and the
+mode tracking's: two for a robot)."""
+
+
+@dataclass(frozen=True)
+class RowPick:
+    """Where some raw rows of ``T_tree z`` come from (:func:`~pinflex.core.assembly.tree.raw_rows`).
+
+    A raw row is a tree coordinate itself, or one of the 6 rows of a body's block (its
+    entry node or reference point), the sum of the block's columns of ``V`` times their z
+    coordinates; a raw row that is neither is zero (as in the tree map).
+
+    Attributes:
+        n: number of rows asked.
+        z_out: positions (among the rows asked) of those that are tree coordinates.
+        z_of: their z coordinates.
+        v_cols: columns of ``V`` of the blocks that hold a row asked, block after block.
+        v_z: the z coordinate of each (``n_z``: the zero column's pad).
+        starts: where each of those blocks starts in ``v_cols``.
+        b_out: positions of the block rows asked.
+        b_row: their row in the block (0-5).
+        b_block: their block (index into ``starts``).
+    """
+
+    n: int
+    z_out: IntArray
+    z_of: IntArray
+    v_cols: IntArray
+    v_z: IntArray
+    starts: IntArray
+    b_out: IntArray
+    b_row: IntArray
+    b_block: IntArray
+
+    @staticmethod
+    def of(prog: TreeProgram, n_raw: int, rows: IntArray) -> RowPick:
+        """The pick of ``rows`` (each once) from ``prog``'s tree map of ``n_raw`` rows."""
+        where = np.full(n_raw, -1, dtype=np.int64)
+        where[rows] = np.arange(rows.size)
+        zo = where[prog.z_raw]
+        z_of = np.flatnonzero(zo >= 0)
+        bo = where[prog.blk_rows]  # (6, n_bc): a block's columns are side by side
+        cols = np.flatnonzero((bo >= 0).any(axis=0))
+        first = prog.blk_rows[0, cols]  # each block's first raw row: its own
+        starts = np.flatnonzero(np.diff(first, prepend=-1))  # none if no block is asked
+        out6 = bo[:, cols[starts]]  # (6, n_blocks)
+        b_row, b_block = (out6 >= 0).nonzero()
+        return RowPick(int(rows.size), frozen(zo[z_of]), frozen(z_of),
+                       frozen(prog.blk_v[cols]), frozen(prog.v_z[prog.blk_v[cols]]),
+                       frozen(starts), frozen(out6[b_row, b_block]), frozen(b_row),
+                       frozen(b_block))
+
+
 @dataclass(frozen=True)
 class TreeProgram:
     """The z layout and how to fill the tree map, decided by the topology alone.
@@ -79,6 +133,8 @@ class TreeProgram:
         blk_rows: (6, n_bc) raw row of each block entry (for the dense map).
         blk_z: (6, n_bc) its z column.
         blk_v: (n_bc,) its column of ``V``.
+        picks: raw rows asked of :func:`~pinflex.core.assembly.tree.raw_rows` (their bytes)
+            -> where they come from, kept for the program's poses.
     """
 
     n_z: int
@@ -99,6 +155,22 @@ class TreeProgram:
     blk_rows: IntArray
     blk_z: IntArray
     blk_v: IntArray
+    picks: dict[bytes, RowPick] = field(default_factory=dict, repr=False, compare=False)
+
+    def pick(self, n_raw: int, rows: IntArray) -> RowPick:
+        """Where raw ``rows`` come from (made once per rows asked, then kept in :attr:`picks`).
+
+        Args:
+            n_raw: number of raw coordinates.
+            rows: (n,) the raw rows, each once.
+        """
+        key = rows.tobytes()
+        got = self.picks.get(key)
+        if got is None:
+            if len(self.picks) >= PICKS_KEPT:
+                self.picks.clear()
+            got = self.picks[key] = RowPick.of(self, n_raw, rows)
+        return got
 
     def block_cols(self, body: str) -> IntArray:
         """Columns of ``V`` of a body's block (empty for the ground)."""

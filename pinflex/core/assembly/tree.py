@@ -95,45 +95,75 @@ def z_scales(prog: TreeProgram, axes: FloatArray, length: FloatArray) -> FloatAr
     return z_scale
 
 
-def dense_maps(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination,
-               X: FloatArray) -> FloatArray:
-    """(..., n_raw, n_q) :meth:`TreeBuilder.dense_map` at a pose, or at poses of one partition.
+def dense_map(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination) -> FloatArray:
+    """(n_raw, n_q) :meth:`TreeBuilder.dense_map` of a pose: raw = T q.
 
     Args:
         prog: the tree program.
         n_raw: number of raw coordinates.
-        V: (..., 6, n_v) the poses' blocks (:func:`tree_blocks`).
-        elim: an elimination of the partition (its masters and slaves).
-        X: (..., r, n_q) each pose's ``z[slaves] = X q``.
+        V: (6, n_v) the pose's blocks (:func:`tree_blocks`).
+        elim: its elimination (masters, slaves, ``z[slaves] = X q``).
     """
     m, sl = elim.masters, elim.slaves
-    lead, n_q = V.shape[:-2], m.size
+    n_q = m.size
     pos = np.full(prog.n_z, -1, dtype=np.int64)
     pos[m] = np.arange(n_q)
-    T = np.zeros((*lead, n_raw, n_q))
-    T[..., prog.z_raw[m], np.arange(n_q)] = 1.0
+    T = np.zeros((n_raw, n_q))
+    T[prog.z_raw[m], np.arange(n_q)] = 1.0
     vals = V.take(prog.blk_v, -1)
     q = pos[prog.blk_z]
     master = q >= 0
-    T[..., prog.blk_rows[master], q[master]] = vals[..., master]
+    T[prog.blk_rows[master], q[master]] = vals[master]
     if sl.size:
         pos[sl] = np.arange(sl.size)
-        # an entry zero at every pose adds nothing
-        nonzero = vals != 0.0
-        slave = ~master & (nonzero.any(axis=tuple(range(len(lead)))) if lead else nonzero)
+        slave = ~master & (vals != 0.0)  # an entry zero adds nothing
         rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
         cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
-        data = np.concatenate([np.ones((*lead, sl.size)), vals[..., slave]], axis=-1)
+        data = np.concatenate([np.ones(sl.size), vals[slave]])
         hit_at = np.zeros(n_raw, dtype=bool)  # the rows hit, sorted, without np.unique
         hit_at[rows] = True
         hit = hit_at.nonzero()[0]
-        S = np.zeros((*lead, hit.size, sl.size))
-        S[..., np.cumsum(hit_at)[rows] - 1, cols] = data  # each row's place in hit
+        S = np.zeros((hit.size, sl.size))
+        S[np.cumsum(hit_at)[rows] - 1, cols] = data  # each row's place in hit
         if hit.size == n_raw:
-            T += S @ X
+            T += S @ elim.X
         else:
-            T[..., hit, :] += S @ X
+            T[hit, :] += S @ elim.X
     return T
+
+
+def raw_rows(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination, Q: FloatArray,
+             rows: IntArray) -> FloatArray:
+    """(n, k) raw displacements at ``rows`` of q-vectors: ``T[rows] @ Q``, ``T`` not made.
+
+    The tree coordinates ``z = [Q; X Q]`` (masters, then slaves), then each row asked: a
+    tree coordinate, or its block's columns of ``V`` times theirs (the tree map's rows).
+    The error bounds and a map's mode tracking take a few rows of every pose's modes; the
+    dense map (n_raw, n) of the 6-UPS was 298 KB a pose. Equal to ``T[rows] @ Q`` to
+    rounding (the sums are taken in another order; tests/test_assembly_plan.py).
+
+    Args:
+        prog: the tree program.
+        n_raw: number of raw coordinates.
+        V: (6, n_v) the pose's blocks.
+        elim: its elimination (masters, slaves, ``X``).
+        Q: (n_q, k) vectors in q.
+        rows: (n,) raw rows, each once.
+    """
+    pick = prog.pick(n_raw, rows)
+    k = Q.shape[1]
+    Z = np.empty((prog.n_z + 1, k))  # the last: the zero column's pad
+    Z[-1] = 0.0
+    Z[elim.masters] = Q
+    if elim.slaves.size:
+        Z[elim.slaves] = elim.X @ Q
+    out = np.zeros((pick.n, k))
+    out[pick.z_out] = Z.take(pick.z_of, 0)
+    if pick.starts.size:
+        terms = V.take(pick.v_cols, 1)[:, :, None] * Z.take(pick.v_z, 0)  # (6, c, k)
+        blocks = np.add.reduceat(terms, pick.starts, axis=1)  # (6, n_blocks, k)
+        out[pick.b_out] = blocks[pick.b_row, pick.b_block]
+    return out
 
 
 class TreeBuilder:
@@ -225,9 +255,13 @@ class TreeBuilder:
 
         Without the (n_raw, n_z) tree map: each entry goes to its master's column, and the
         rows that involve a slave take ``S X`` (``S``: their slave columns), as there
-        (:func:`dense_maps`, for one pose).
+        (:func:`dense_map`).
         """
-        return dense_maps(self.prog, self.layout.n_raw, self.V, elim, elim.X)
+        return dense_map(self.prog, self.layout.n_raw, self.V, elim)
+
+    def raw_rows(self, elim: Elimination, Q: FloatArray, rows: IntArray) -> FloatArray:
+        """(n, k) ``dense_map(elim)[rows] @ Q`` without the dense map (:func:`raw_rows`)."""
+        return raw_rows(self.prog, self.layout.n_raw, self.V, elim, Q, rows)
 
     def dense_tree(self) -> FloatArray:
         """(n_raw, n_z) the tree map as a dense array (for small models)."""
