@@ -208,7 +208,8 @@ def test_rank_test_is_made_at_every_pose(formulation):
 def test_raw_rows_are_rows_of_the_dense_map(name: str, options: dict[str, Any]) -> None:
     # Assembly.raw_rows (what the error bounds and a map's mode tracking take at every
     # pose) is T[rows] @ Q without the dense map T: the same to rounding (its sums are
-    # taken in another order), for every row set the library asks and any other.
+    # taken in another order), for every row set the library asks and any other, rows
+    # given as numpy takes them (any order, repeated, negative, another integer type).
     robot = pinflex.load(name)
     opts = Options(**options)
     s = structure_at(robot, solve_pose(robot, None).q, opts)
@@ -218,7 +219,9 @@ def test_raw_rows_are_rows_of_the_dense_map(name: str, options: dict[str, Any]) 
     ref = T @ Q
     picks = np.random.default_rng(3).permutation(T.shape[0])[: T.shape[0] // 3]
     for rows in (np.arange(T.shape[0]), a.layout.node_rows, np.sort(picks), picks[:1],
-                 np.zeros(0, dtype=np.int64)):
+                 np.zeros(0, dtype=np.int64), np.concatenate([picks[:4], picks[2::-1]]),
+                 np.array([-1, 0, -1]), picks[:6].astype(np.int32),
+                 np.array([5]), np.array([5, 0], dtype=np.int32)):  # the same bytes
         got = a.raw_rows(Q, rows)
         assert got.shape == (rows.size, 5)
         np.testing.assert_allclose(got, ref[rows], rtol=0.0,

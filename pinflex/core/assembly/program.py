@@ -66,8 +66,8 @@ class RowPick:
     coordinates; a raw row that is neither is zero (as in the tree map).
 
     Attributes:
-        n: number of rows asked.
-        z_out: positions (among the rows asked) of those that are tree coordinates.
+        n: number of distinct rows asked.
+        z_out: positions (among the distinct rows) of those that are tree coordinates.
         z_of: their z coordinates.
         v_cols: columns of ``V`` of the blocks that hold a row asked, block after block.
         v_z: the z coordinate of each (``n_z``: the zero column's pad).
@@ -75,6 +75,8 @@ class RowPick:
         b_out: positions of the block rows asked.
         b_row: their row in the block (0-5).
         b_block: their block (index into ``starts``).
+        repeat: where a row asked twice or more is, each row asked's position among the
+            distinct rows (None: each row asked once).
     """
 
     n: int
@@ -86,12 +88,22 @@ class RowPick:
     b_out: IntArray
     b_row: IntArray
     b_block: IntArray
+    repeat: IntArray | None = None
 
     @staticmethod
     def of(prog: TreeProgram, n_raw: int, rows: IntArray) -> RowPick:
-        """The pick of ``rows`` (each once) from ``prog``'s tree map of ``n_raw`` rows."""
+        """The pick of ``rows`` from ``prog``'s tree map of ``n_raw`` rows.
+
+        Rows as numpy indexes them: negative ones from the end, any order, repeated or
+        not; one beyond ``n_raw`` raises IndexError.
+        """
+        rows = np.arange(n_raw)[rows]
         where = np.full(n_raw, -1, dtype=np.int64)
         where[rows] = np.arange(rows.size)
+        repeat = None
+        if np.count_nonzero(where >= 0) < rows.size:  # a row asked twice: each taken once
+            rows, repeat = np.unique(rows, return_inverse=True)
+            where[rows] = np.arange(rows.size)
         zo = where[prog.z_raw]
         z_of = np.flatnonzero(zo >= 0)
         bo = where[prog.blk_rows]  # (6, n_bc): a block's columns are side by side
@@ -103,7 +115,7 @@ class RowPick:
         return RowPick(int(rows.size), frozen(zo[z_of]), frozen(z_of),
                        frozen(prog.blk_v[cols]), frozen(prog.v_z[prog.blk_v[cols]]),
                        frozen(starts), frozen(out6[b_row, b_block]), frozen(b_row),
-                       frozen(b_block))
+                       frozen(b_block), None if repeat is None else frozen(repeat))
 
 
 @dataclass(frozen=True)
@@ -162,8 +174,9 @@ class TreeProgram:
 
         Args:
             n_raw: number of raw coordinates.
-            rows: (n,) the raw rows, each once.
+            rows: (n,) the raw rows (:meth:`RowPick.of`).
         """
+        rows = np.asarray(rows, dtype=np.int64)  # the key: bytes of one dtype
         key = rows.tobytes()
         got = self.picks.get(key)
         if got is None:

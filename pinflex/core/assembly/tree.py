@@ -148,7 +148,7 @@ def raw_rows(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination, Q:
         V: (6, n_v) the pose's blocks.
         elim: its elimination (masters, slaves, ``X``).
         Q: (n_q, k) vectors in q.
-        rows: (n,) raw rows, each once.
+        rows: (n,) raw rows, as numpy indexes ``T`` with them (any order, repeats).
     """
     pick = prog.pick(n_raw, rows)
     k = Q.shape[1]
@@ -163,7 +163,7 @@ def raw_rows(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination, Q:
         terms = V.take(pick.v_cols, 1)[:, :, None] * Z.take(pick.v_z, 0)  # (6, c, k)
         blocks = np.add.reduceat(terms, pick.starts, axis=1)  # (6, n_blocks, k)
         out[pick.b_out] = blocks[pick.b_row, pick.b_block]
-    return out
+    return out if pick.repeat is None else out[pick.repeat]
 
 
 class TreeBuilder:
