@@ -209,7 +209,8 @@ def test_raw_rows_are_rows_of_the_dense_map(name: str, options: dict[str, Any]) 
     # Assembly.raw_rows (what the error bounds and a map's mode tracking take at every
     # pose) is T[rows] @ Q without the dense map T: the same to rounding (its sums are
     # taken in another order), for every row set the library asks and any other, rows
-    # given as numpy takes them (any order, repeated, negative, another integer type).
+    # given as numpy takes them (any order, repeated, negative, another integer type, a
+    # mask).
     robot = pinflex.load(name)
     opts = Options(**options)
     s = structure_at(robot, solve_pose(robot, None).q, opts)
@@ -221,8 +222,11 @@ def test_raw_rows_are_rows_of_the_dense_map(name: str, options: dict[str, Any]) 
     for rows in (np.arange(T.shape[0]), a.layout.node_rows, np.sort(picks), picks[:1],
                  np.zeros(0, dtype=np.int64), np.concatenate([picks[:4], picks[2::-1]]),
                  np.array([-1, 0, -1]), picks[:6].astype(np.int32),
-                 np.array([5]), np.array([5, 0], dtype=np.int32)):  # the same bytes
+                 np.array([5]), np.array([5, 0], dtype=np.int32),  # the same bytes
+                 np.arange(T.shape[0]) % 3 == 1):  # a mask
         got = a.raw_rows(Q, rows)
-        assert got.shape == (rows.size, 5)
+        assert got.shape == ref[rows].shape
         np.testing.assert_allclose(got, ref[rows], rtol=0.0,
+                                   atol=1e-13 * max(1.0, float(np.abs(ref).max())))
+        np.testing.assert_allclose(a.raw_rows(Q[:, 0], rows), ref[rows, 0], rtol=0.0,
                                    atol=1e-13 * max(1.0, float(np.abs(ref).max())))

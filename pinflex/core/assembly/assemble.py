@@ -100,14 +100,17 @@ class Assembly:
             return self._T
         return self.builder.dense_map(self.elimination)
 
-    def raw_rows(self, Q: FloatArray, rows: NDArray[np.int64]) -> FloatArray:
-        """(len(rows), k) raw displacements at ``rows`` of q-vectors ``Q`` (n, k): ``T[rows] Q``.
+    def raw_rows(self, Q: FloatArray, rows: NDArray[Any]) -> FloatArray:
+        """Raw displacements at ``rows`` of q-vectors ``Q`` ((n, k) or (n,)): ``T[rows] @ Q``.
 
-        Without the dense map (:func:`~pinflex.core.assembly.tree.raw_rows`) when assembled
-        dense, whether or not :attr:`T` was made (the same numbers either way).
+        Rows as numpy indexes ``T`` with them. Without the dense map
+        (:func:`~pinflex.core.assembly.tree.raw_rows`) when assembled dense, whether or not
+        :attr:`T` was made (the same numbers either way).
         """
         if self._T is not None:
             return np.asarray(self._T[rows] @ Q)
+        if Q.ndim == 1:
+            return self.builder.raw_rows(self.elimination, Q[:, None], rows)[:, 0]
         return self.builder.raw_rows(self.elimination, Q, rows)
 
     @property

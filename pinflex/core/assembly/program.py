@@ -95,7 +95,7 @@ class RowPick:
         """The pick of ``rows`` from ``prog``'s tree map of ``n_raw`` rows.
 
         Rows as numpy indexes them: negative ones from the end, any order, repeated or
-        not; one beyond ``n_raw`` raises IndexError.
+        not, or a mask of ``n_raw``; one beyond ``n_raw`` raises IndexError.
         """
         rows = np.arange(n_raw)[rows]
         where = np.full(n_raw, -1, dtype=np.int64)
@@ -176,7 +176,9 @@ class TreeProgram:
             n_raw: number of raw coordinates.
             rows: (n,) the raw rows (:meth:`RowPick.of`).
         """
-        rows = np.asarray(rows, dtype=np.int64)  # the key: bytes of one dtype
+        rows = np.asarray(rows)
+        if rows.dtype != np.int64:  # a mask, another integer type: the key is int64 bytes
+            rows = np.arange(n_raw)[rows]
         key = rows.tobytes()
         got = self.picks.get(key)
         if got is None:
