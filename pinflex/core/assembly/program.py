@@ -72,7 +72,7 @@ class RowPick:
         v_cols: columns of ``V`` of the blocks that hold a row asked, block after block.
         v_z: the z coordinate of each (``n_z``: the zero column's pad).
         starts: where each of those blocks starts in ``v_cols``.
-        b_out: positions of the block rows asked.
+        b_out: positions (among the distinct rows) of the block rows.
         b_row: their row in the block (0-5).
         b_block: their block (index into ``starts``).
         repeat: where a row asked twice or more is, each row asked's position among the
