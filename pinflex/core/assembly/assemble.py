@@ -104,8 +104,8 @@ class Assembly:
         """Raw displacements at ``rows`` of q-vectors ``Q`` ((n, k) or (n,)): ``T[rows] @ Q``.
 
         Rows as numpy indexes ``T`` with them. Without the dense map
-        (:func:`~pinflex.core.assembly.tree.raw_rows`) when assembled dense, whether or not
-        :attr:`T` was made (the same numbers either way).
+        (:meth:`~pinflex.core.assembly.tree.TreeBuilder.raw_rows`) when assembled dense,
+        whether or not :attr:`T` was made (the same numbers either way).
         """
         if self._T is not None:
             return np.asarray(self._T[rows] @ Q)

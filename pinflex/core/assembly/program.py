@@ -59,7 +59,7 @@ mode tracking's: two for a robot)."""
 
 @dataclass(frozen=True)
 class RowPick:
-    """Where some raw rows of ``T_tree z`` come from (:func:`~pinflex.core.assembly.tree.raw_rows`).
+    """Where some raw rows of ``T_tree z`` come from (``TreeBuilder.raw_rows``).
 
     A raw row is a tree coordinate itself, or one of the 6 rows of a body's block (its
     entry node or reference point), the sum of the block's columns of ``V`` times their z
@@ -145,8 +145,9 @@ class TreeProgram:
         blk_rows: (6, n_bc) raw row of each block entry (for the dense map).
         blk_z: (6, n_bc) its z column.
         blk_v: (n_bc,) its column of ``V``.
-        picks: raw rows asked of :func:`~pinflex.core.assembly.tree.raw_rows` (their bytes)
-            -> where they come from, kept for the program's poses.
+        picks: raw rows asked of
+            :meth:`~pinflex.core.assembly.tree.TreeBuilder.raw_rows` (their bytes) -> where
+            they come from, kept for the program's poses.
     """
 
     n_z: int

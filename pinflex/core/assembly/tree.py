@@ -95,77 +95,6 @@ def z_scales(prog: TreeProgram, axes: FloatArray, length: FloatArray) -> FloatAr
     return z_scale
 
 
-def dense_map(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination) -> FloatArray:
-    """(n_raw, n_q) :meth:`TreeBuilder.dense_map` of a pose: raw = T q.
-
-    Args:
-        prog: the tree program.
-        n_raw: number of raw coordinates.
-        V: (6, n_v) the pose's blocks (:func:`tree_blocks`).
-        elim: its elimination (masters, slaves, ``z[slaves] = X q``).
-    """
-    m, sl = elim.masters, elim.slaves
-    n_q = m.size
-    pos = np.full(prog.n_z, -1, dtype=np.int64)
-    pos[m] = np.arange(n_q)
-    T = np.zeros((n_raw, n_q))
-    T[prog.z_raw[m], np.arange(n_q)] = 1.0
-    vals = V.take(prog.blk_v, -1)
-    q = pos[prog.blk_z]
-    master = q >= 0
-    T[prog.blk_rows[master], q[master]] = vals[master]
-    if sl.size:
-        pos[sl] = np.arange(sl.size)
-        slave = ~master & (vals != 0.0)  # an entry zero adds nothing
-        rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
-        cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
-        data = np.concatenate([np.ones(sl.size), vals[slave]])
-        hit_at = np.zeros(n_raw, dtype=bool)  # the rows hit, sorted, without np.unique
-        hit_at[rows] = True
-        hit = hit_at.nonzero()[0]
-        S = np.zeros((hit.size, sl.size))
-        S[np.cumsum(hit_at)[rows] - 1, cols] = data  # each row's place in hit
-        if hit.size == n_raw:
-            T += S @ elim.X
-        else:
-            T[hit, :] += S @ elim.X
-    return T
-
-
-def raw_rows(prog: TreeProgram, n_raw: int, V: FloatArray, elim: Elimination, Q: FloatArray,
-             rows: IntArray) -> FloatArray:
-    """(n, k) raw displacements at ``rows`` of q-vectors: ``T[rows] @ Q``, ``T`` not made.
-
-    The tree coordinates ``z = [Q; X Q]`` (masters, then slaves), then each row asked: a
-    tree coordinate, or its block's columns of ``V`` times theirs (the tree map's rows).
-    The error bounds and a map's mode tracking take a few rows of every pose's modes; the
-    dense map (n_raw, n) of the 6-UPS was 298 KB a pose. Equal to ``T[rows] @ Q`` to
-    rounding (the sums are taken in another order; tests/test_assembly_plan.py).
-
-    Args:
-        prog: the tree program.
-        n_raw: number of raw coordinates.
-        V: (6, n_v) the pose's blocks.
-        elim: its elimination (masters, slaves, ``X``).
-        Q: (n_q, k) vectors in q.
-        rows: (n,) raw rows, as numpy indexes ``T`` with them (any order, repeats).
-    """
-    pick = prog.pick(n_raw, rows)
-    k = Q.shape[1]
-    Z = np.empty((prog.n_z + 1, k))  # the last: the zero column's pad
-    Z[-1] = 0.0
-    Z[elim.masters] = Q
-    if elim.slaves.size:
-        Z[elim.slaves] = elim.X @ Q
-    out = np.zeros((pick.n, k))
-    out[pick.z_out] = Z.take(pick.z_of, 0)
-    if pick.starts.size:
-        terms = V.take(pick.v_cols, 1)[:, :, None] * Z.take(pick.v_z, 0)  # (6, c, k)
-        blocks = np.add.reduceat(terms, pick.starts, axis=1)  # (6, n_blocks, k)
-        out[pick.b_out] = blocks[pick.b_row, pick.b_block]
-    return out if pick.repeat is None else out[pick.repeat]
-
-
 class TreeBuilder:
     """The tree map of a structure at its pose: every body's rows, compact (see module).
 
@@ -251,17 +180,69 @@ class TreeBuilder:
         return Tree(T, self.z_raw, self.z_scale, self.z_joint)
 
     def dense_map(self, elim: Elimination) -> FloatArray:
-        """(n_raw, n_q) ``elim.apply(self.dense_tree())``, the same numbers.
+        """(n_raw, n_q) ``elim.apply(self.dense_tree())``, the same numbers: raw = T q.
 
         Without the (n_raw, n_z) tree map: each entry goes to its master's column, and the
-        rows that involve a slave take ``S X`` (``S``: their slave columns), as there
-        (:func:`dense_map`).
+        rows that involve a slave take ``S X`` (``S``: their slave columns).
         """
-        return dense_map(self.prog, self.layout.n_raw, self.V, elim)
+        prog, n_raw = self.prog, self.layout.n_raw
+        m, sl = elim.masters, elim.slaves
+        n_q = m.size
+        pos = np.full(prog.n_z, -1, dtype=np.int64)
+        pos[m] = np.arange(n_q)
+        T = np.zeros((n_raw, n_q))
+        T[prog.z_raw[m], np.arange(n_q)] = 1.0
+        vals = self.V.take(prog.blk_v, -1)
+        q = pos[prog.blk_z]
+        master = q >= 0
+        T[prog.blk_rows[master], q[master]] = vals[master]
+        if sl.size:
+            pos[sl] = np.arange(sl.size)
+            slave = ~master & (vals != 0.0)  # an entry zero adds nothing
+            rows = np.concatenate([prog.z_raw[sl], prog.blk_rows[slave]])
+            cols = np.concatenate([np.arange(sl.size), pos[prog.blk_z[slave]]])
+            data = np.concatenate([np.ones(sl.size), vals[slave]])
+            hit_at = np.zeros(n_raw, dtype=bool)  # the rows hit, sorted, without np.unique
+            hit_at[rows] = True
+            hit = hit_at.nonzero()[0]
+            S = np.zeros((hit.size, sl.size))
+            S[np.cumsum(hit_at)[rows] - 1, cols] = data  # each row's place in hit
+            if hit.size == n_raw:
+                T += S @ elim.X
+            else:
+                T[hit, :] += S @ elim.X
+        return T
 
     def raw_rows(self, elim: Elimination, Q: FloatArray, rows: IntArray) -> FloatArray:
-        """(n, k) ``dense_map(elim)[rows] @ Q`` without the dense map (:func:`raw_rows`)."""
-        return raw_rows(self.prog, self.layout.n_raw, self.V, elim, Q, rows)
+        """(n, k) raw displacements at ``rows`` of q-vectors: ``dense_map(elim)[rows] @ Q``.
+
+        Without the dense map: the tree coordinates ``z = [Q; X Q]`` (masters, then
+        slaves), then each row asked: a tree coordinate, or its block's columns of ``V``
+        times theirs (the tree map's rows). The error bounds and a map's mode tracking take
+        a few rows of every pose's modes; the dense map (n_raw, n) of the 6-UPS was 298 KB
+        a pose. Equal to ``dense_map(elim)[rows] @ Q`` to rounding (the sums are taken in
+        another order; tests/test_assembly_plan.py).
+
+        Args:
+            elim: the pose's elimination (masters, slaves, ``X``).
+            Q: (n_q, k) vectors in q.
+            rows: (n,) raw rows, as numpy indexes ``T`` with them (any order, repeats).
+        """
+        prog = self.prog
+        pick = prog.pick(self.layout.n_raw, rows)
+        k = Q.shape[1]
+        Z = np.empty((prog.n_z + 1, k))  # the last: the zero column's pad
+        Z[-1] = 0.0
+        Z[elim.masters] = Q
+        if elim.slaves.size:
+            Z[elim.slaves] = elim.X @ Q
+        out = np.zeros((pick.n, k))
+        out[pick.z_out] = Z.take(pick.z_of, 0)
+        if pick.starts.size:
+            terms = self.V.take(pick.v_cols, 1)[:, :, None] * Z.take(pick.v_z, 0)  # (6, c, k)
+            blocks = np.add.reduceat(terms, pick.starts, axis=1)  # (6, n_blocks, k)
+            out[pick.b_out] = blocks[pick.b_row, pick.b_block]
+        return out if pick.repeat is None else out[pick.repeat]
 
     def dense_tree(self) -> FloatArray:
         """(n_raw, n_z) the tree map as a dense array (for small models)."""
