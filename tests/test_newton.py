@@ -236,7 +236,6 @@ def test_warm_starts_are_per_pose() -> None:
         solve_poses(robot, poses, q0[:3])
 
 
-
 def test_a_target_on_a_robot_without_closures_is_reached() -> None:
     """The UR5 has no loop: its target rows are the only ones, their Jacobians taken from
     the kinematics the closure rows (none) leave. The tool reaches the target point (the
