@@ -69,7 +69,7 @@ def assemble_at(
     stiffness: Mapping[str, JointStiffness] | None = None,
     reduce: int | bool | str | None = None,
     *,
-    options: Options | None = None,
+    options: Options | Mapping[str, Any] | None = None,
 ) -> Assembly:
     """Assembled K and M of ``robot`` at a configuration ``q`` the caller already has.
 
@@ -85,7 +85,8 @@ def assemble_at(
         stiffness: shortcut for ``Options.stiffness`` (a mapping {joint: value}).
         reduce: shortcut for ``Options.reduce`` (``"auto"``, with no band to choose
             from, assembles the full mesh).
-        options: the analysis options (default: :class:`~pinflex.options.Options()`).
+        options: the analysis options (default: :class:`~pinflex.options.Options()`), or a
+            mapping of their fields.
 
     Returns:
         The :class:`~pinflex.core.assembly.Assembly` (``K``, ``M``, ``T``, ...).
@@ -263,7 +264,7 @@ def modes(
     reduce: int | bool | str | None = None,
     *,
     tolerance: float | None = None,
-    options: Options | None = None,
+    options: Options | Mapping[str, Any] | None = None,
     q: Any = None,
 ) -> ModalResult:
     """Natural frequencies and mode shapes of a robot at a pose.
@@ -285,7 +286,8 @@ def modes(
             ``False`` (the full mesh as given) or K (Craig-Bampton, K modes per link).
         tolerance: with ``reduce="auto"``, the bound on each mode's relative frequency
             error against the full mesh (default 1e-4); larger is faster.
-        options: the analysis options; the shortcuts above are applied on top.
+        options: the analysis options (an :class:`~pinflex.options.Options` or a mapping
+            of its fields); the shortcuts above are applied on top.
         q: (nq,) a Pinocchio configuration the caller already has (instead of ``pose``):
             the loops are checked there, not solved again.
 
@@ -433,7 +435,9 @@ class Analyzer:
         formulation, beam, elements, lumped, stiffness, reduce: shortcuts for
             :class:`~pinflex.options.Options` fields, as in :func:`modes`.
         warm_start: start each loop closure from the previous pose.
-        options: the analysis options; the shortcuts are applied on top.
+        tolerance: shortcut for ``Options.tolerance``, as in :func:`modes`.
+        options: the analysis options (an :class:`~pinflex.options.Options` or a
+            mapping of its fields); the shortcuts are applied on top.
     """
 
     def __init__(self, robot: Robot, n: int | None = None, formulation: str | None = None,
@@ -441,12 +445,13 @@ class Analyzer:
                  lumped: bool | None = None,
                  stiffness: Mapping[str, JointStiffness] | None = None,
                  reduce: int | bool | str | None = None, warm_start: bool = False, *,
-                 options: Options | None = None) -> None:
+                 tolerance: float | None = None,
+                 options: Options | Mapping[str, Any] | None = None) -> None:
         self.robot = robot
         self.n = None if n is None else check_count(n, "number of modes n", 1)
         self.options = make_options(options, formulation=formulation, beam=beam,
                                     elements=elements, lumped=lumped, stiffness=stiffness,
-                                    reduce=reduce)
+                                    reduce=reduce, tolerance=tolerance)
         self._q: FloatArray | None = None
         self.warm_start = warm_start
 
@@ -547,7 +552,7 @@ def stiffness(
     *,
     lumped: bool | None = None,
     reduce: int | bool | str | None = None,
-    options: Options | None = None,
+    options: Options | Mapping[str, Any] | None = None,
     q: Any = None,
     reference: Any = pin.LOCAL,
 ) -> FrameStiffness:
@@ -566,7 +571,8 @@ def stiffness(
         stiffness: shortcut for ``Options.stiffness``.
         lumped: shortcut for ``Options.lumped``.
         reduce: shortcut for ``Options.reduce``.
-        options: the analysis options; the shortcuts are applied on top.
+        options: the analysis options (an :class:`~pinflex.options.Options` or a mapping
+            of its fields); the shortcuts are applied on top.
         q: (nq,) a configuration the caller has (instead of ``pose``): loops checked there.
         reference: ``pin.LOCAL`` (frame axes at its origin, the default),
             ``pin.LOCAL_WORLD_ALIGNED`` (world axes at its origin) or ``pin.WORLD``

@@ -218,8 +218,24 @@ class Options:
         return replace(self, **given) if given else self
 
 
-def make_options(options: Options | None = None, **shortcuts: Any) -> Options:
-    """``options`` (or the defaults) with the keyword shortcuts that are not None on top."""
-    if options is not None and not isinstance(options, Options):
-        raise ConfigError(f"options = {options!r} must be a pinflex.Options")
-    return (options or Options()).merged(**shortcuts)
+def make_options(options: Options | Mapping[str, Any] | None = None, **shortcuts: Any
+                 ) -> Options:
+    """``options`` (or the defaults) with the keyword shortcuts that are not None on top.
+
+    Every entry point takes its ``options`` through here, as an :class:`Options` or as a
+    mapping of its fields (``{"tolerance": 1e-3, "elements": 10}``, what a script reads
+    from a file), the latter checked as :meth:`Options.merged` checks its keywords.
+
+    Raises:
+        ConfigError: ``options`` of another type, an unknown field (naming the valid
+            ones) or an invalid value.
+    """
+    if options is None or isinstance(options, Options):
+        base = options or Options()
+    elif isinstance(options, Mapping):
+        base = Options().merged(**{str(k): v for k, v in options.items()})
+    else:
+        valid = ", ".join(f.name for f in fields(Options))
+        raise ConfigError(f"options = {options!r} must be a pinflex.Options or a mapping of "
+                          f"its fields ({valid})")
+    return base.merged(**shortcuts)

@@ -210,3 +210,31 @@ def test_mechanism_bodies_moving_alike_are_listed_by_name() -> None:
     res = pinflex.modes(pinflex.load("2prrr"), n=4)
     assert res.mechanisms[0].bodies[:4] == ("distal_1", "distal_2", "dummy_2", "platform")
     assert set(res.mechanisms[0].bodies[4:]) == {"proximal_1", "proximal_2"}
+
+
+def test_every_entry_point_takes_options_as_a_mapping() -> None:
+    """``options={"tolerance": 1e-3, ...}`` means ``Options(tolerance=1e-3, ...)`` wherever
+    options are taken (``pinflex.map`` took a mapping, ``modes`` and ``Analyzer`` refused
+    one); the shortcuts still apply on top, and a bad mapping is refused naming the key."""
+    robot = pinflex.load("fivebar")
+    fields = {"tolerance": 1e-3, "elements": 6}
+    given = pinflex.Options(**fields)
+    expected = pinflex.modes(robot, n=4, options=given)
+    for got in (pinflex.modes(robot, n=4, options=fields),
+                pinflex.Analyzer(robot, n=4, options=fields).modes(),
+                pinflex.Analyzer(robot, n=4, elements=6, tolerance=1e-3).modes()):
+        np.testing.assert_array_equal(got.frequencies_hz, expected.frequencies_hz)
+        np.testing.assert_array_equal(got.error_estimate, expected.error_estimate)
+    assert pinflex.Analyzer(robot, options=fields, elements=8).options == \
+        pinflex.Options(tolerance=1e-3, elements=8)
+    k = pinflex.stiffness(robot, "distal_1", options={"elements": 6}).stiffness
+    np.testing.assert_array_equal(k, pinflex.stiffness(robot, "distal_1", elements=6).stiffness)
+    a = pinflex.assemble_at(robot, pinflex.solve_pose(robot).q, options={"elements": 6})
+    assert a.n == pinflex.assemble_at(robot, pinflex.solve_pose(robot).q, elements=6).n
+    with pytest.raises(ConfigError, match="unknown option 'tolerence'; valid: .*tolerance"):
+        pinflex.modes(robot, options={"tolerence": 1e-3})
+    with pytest.raises(ConfigError, match="tolerance"):
+        pinflex.Analyzer(robot, options={"tolerance": -1.0})
+    with pytest.raises(ConfigError, match=r"options = 3 must be a pinflex.Options or a "
+                                          r"mapping of its fields \(formulation, beam, "):
+        pinflex.modes(robot, options=3)  # type: ignore[arg-type]

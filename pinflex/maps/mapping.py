@@ -188,12 +188,9 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     if total > MAX_POSES:
         raise ConfigError(f"the grid has {total:.3g} poses ({' x '.join(str(c) for c in shape)}): "
                           f"more than {MAX_POSES:.0e}; map it in parts")
-    if isinstance(options, Options) or options is None:
-        opts = make_options(options, formulation=formulation)
-    else:
-        # the mapping's fields, then the shortcut if given (a None shortcut is "not
-        # given": it must not undo the mapping's formulation)
-        opts = make_options(make_options(None, **dict(options)), formulation=formulation)
+    # the mapping's fields, then the shortcut if given (a None shortcut is "not given": it
+    # does not undo the mapping's formulation)
+    opts = make_options(options, formulation=formulation)
 
     header: dict[str, Any] = {
         "robot": robot.name, "kind": kind, "frame": frame, "n": n,

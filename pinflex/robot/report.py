@@ -9,6 +9,7 @@ Likely mistakes are warnings (:func:`model_report` returns them in ``"warnings"`
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ import numpy as np
 from pinflex.core.assembly import assemble, beam_axes
 from pinflex.core.structure import Beam, Structure
 from pinflex.errors import AnalysisError
-from pinflex.options import LOCKED, Options
+from pinflex.options import LOCKED, Options, make_options
 from pinflex.robot.limits import outside_limits
 from pinflex.robot.pose import solve_pose
 from pinflex.robot.robot import Robot
@@ -85,16 +86,19 @@ def _actuator(robot: Robot, jn: str, opts: Options) -> dict[str, Any]:
     return {"name": jn, "locked": k == LOCKED, "stiffness": None if k == LOCKED else float(k)}
 
 
-def model_report(robot: Robot, options: Options | None = None) -> dict[str, Any]:
+def model_report(robot: Robot, options: Options | Mapping[str, Any] | None = None
+                 ) -> dict[str, Any]:
     """The model at its default pose, as a JSON-ready dict (SI units).
 
     Keys: ``robot``, ``pose``, ``links`` (flexible), ``bodies`` (rigid), ``joints``,
     ``closures``, ``actuators``, ``mechanism_modes``, ``warnings`` (one line each).
 
+    ``options``: an :class:`~pinflex.options.Options` or a mapping of its fields.
+
     Raises:
         PinflexError: the model cannot be built (an open loop, a bad link, ...).
     """
-    opts = options or Options()
+    opts = make_options(options)
     pose = solve_pose(robot)
     s = structure_at(robot, pose.q, opts)
     check_memory(s, robot.name)
