@@ -193,7 +193,9 @@ class ModalResult:
     def raw_node_shapes(self, n: int | None = None) -> FloatArray:
         """(n_nodes_raw, n) :meth:`raw_nodes` of the first ``n`` modes, one column each.
 
-        One product for all of them (what a map's mode tracking takes at every pose).
+        One call for all of them (what a map's mode tracking takes at every pose), without
+        the dense map :meth:`raw` uses (:meth:`~pinflex.core.assembly.Assembly.raw_rows`):
+        equal to :meth:`raw_nodes` to rounding, not bit for bit (tests/test_api.py).
 
         Args:
             n: number of modes (default: all; more than there are gives all).
