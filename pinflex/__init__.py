@@ -7,16 +7,31 @@ once: :func:`solve_poses`), and ``docs/layout.md`` for where each concept lives.
 
 __version__ = "0.1.0"
 
-from pinflex.analysis import Analyzer, assemble_at, modes, stiffness, stiffness_of
-from pinflex.errors import PinflexError
-from pinflex.maps.mapping import MapResult, map  # noqa: A004 - the name users expect
-from pinflex.maps.reader import read_map
-from pinflex.options import Options
-from pinflex.results import ModalResult
-from pinflex.robot.bundled import bundled_robots
-from pinflex.robot.from_pinocchio import from_pinocchio
-from pinflex.robot.pose import Target, solve_pose, solve_poses
-from pinflex.robot.robot import Robot, load
+import gc as _gc
+
+# Importing pinflex imports numpy, scipy, pinocchio and yaml: hundreds of thousands of
+# objects, none of them garbage, that the cyclic collector would otherwise scan again and
+# again while they are made (60-90 ms of a 430-500 ms import on the development machine).
+# Its collections are held off until the imports are done, and its state is then
+# restored as found; the one collection left runs later (~30 ms), or never in the
+# ``pinflex`` command, which freezes the imported objects (pinflex.cli.main).
+_collecting = _gc.isenabled()
+_gc.disable()
+try:
+    from pinflex.analysis import Analyzer, assemble_at, modes, stiffness, stiffness_of
+    from pinflex.errors import PinflexError
+    from pinflex.maps.mapping import MapResult, map  # noqa: A004 - the name users expect
+    from pinflex.maps.reader import read_map
+    from pinflex.options import Options
+    from pinflex.results import ModalResult
+    from pinflex.robot.bundled import bundled_robots
+    from pinflex.robot.from_pinocchio import from_pinocchio
+    from pinflex.robot.pose import Target, solve_pose, solve_poses
+    from pinflex.robot.robot import Robot, load
+finally:
+    if _collecting:
+        _gc.enable()
+del _collecting, _gc
 
 __all__ = [
     "Analyzer",

@@ -222,6 +222,30 @@ def test_import_pinflex_leaves_feature_modules_unimported() -> None:
     assert proc.stdout.split() == []
 
 
+def test_import_pinflex_restores_the_garbage_collector_as_found() -> None:
+    """``import pinflex`` holds the cyclic collector off while it imports (pinflex/__init__.py)
+    and leaves it as it found it: on stays on, off stays off, and the package keeps no name
+    of it. The ``pinflex`` command freezes the imported objects, ``main`` does not."""
+    code = """
+import gc, sys
+on = sys.argv[1] == "on"
+(gc.enable if on else gc.disable)()
+import pinflex
+import pinflex.cli
+assert gc.isenabled() is on, gc.isenabled()
+assert not hasattr(pinflex, "_gc") and not hasattr(pinflex, "_collecting")
+assert gc.get_freeze_count() == 0
+assert pinflex.cli.main(["robots"]) == 0 and gc.get_freeze_count() == 0
+sys.argv = ["pinflex", "robots"]
+assert pinflex.cli.command() == 0 and gc.get_freeze_count() > 0
+"""
+    for state in ("on", "off"):
+        proc = subprocess.run([sys.executable, "-c", code, state], capture_output=True,
+                              text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert "fivebar" in proc.stdout.split()
+
+
 def test_a_pinocchio_model_is_analysed_without_the_urdf_reader() -> None:
     """A user's Pinocchio objects go through no URDF reader: yourdfpy and trimesh (0.4-0.55
     s of a new process, bench_speed) and scipy.optimize stay unimported."""
