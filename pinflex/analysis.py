@@ -44,7 +44,7 @@ from pinflex.robot.motion import (
 from pinflex.robot.pose import Pose, Target, pose_at, solve_pose, solve_poses
 from pinflex.robot.robot import Robot
 from pinflex.robot.sizes import check_assembled, check_finite, check_memory
-from pinflex.robot.structure import structure_at
+from pinflex.robot.structure import check_elastic, structure_at
 from pinflex.robot.topology import link_body
 
 FloatArray = NDArray[np.float64]
@@ -101,6 +101,7 @@ def assemble_at(
 def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
     s = structure_at(robot, q, opts)
     check_finite(s)
+    check_elastic(robot, s)
     check_memory(s, robot.name)  # before anything of the model's size is allocated
     a = assemble(s, opts.formulation, plans=robot.cache)
     check_assembled(a.K, a.M, robot.name)
@@ -343,6 +344,7 @@ def _structure(robot: Robot, p: Pose, opts: Options) -> Structure:
     """The structure at a pose, checked."""
     s = structure_at(robot, p.q, opts)
     check_finite(s)
+    check_elastic(robot, s)
     check_memory(s, robot.name)  # before anything of the model's size is allocated
     return s
 

@@ -141,9 +141,17 @@ def test_zero_length_beam(prrr: Path) -> None:
 
 
 def test_nothing_elastic(prrr: Path) -> None:
+    """The message says what the package lacks (a flex.toml at all, or flexible links in
+    it), where it goes, and names the heaviest links and the actuators to choose from."""
     (prrr / "flex.toml").unlink()
     proc = run_cli("modes", str(prrr))
-    assert_one_line_error(proc, "nothing is elastic")
+    assert_one_line_error(proc, "nothing is elastic", "no flex.toml", "[links.NAME]",
+                          "section, material", "proximal_1", "(mot1, mot2)")
+    (prrr / "flex.toml").write_text(
+        "[materials]\nsteel = { E = 2.1e11, G = 8.1e10, rho = 7800 }\n")
+    proc = run_cli("modes", str(prrr))
+    assert_one_line_error(proc, "nothing is elastic", str(prrr / "flex.toml"),
+                          "makes no link flexible", "[links.NAME]", "proximal_1")
     # ... unless the command line gives an actuator some stiffness.
     proc = run_cli("modes", str(prrr), "--stiffness", "mot1=1e6,mot2=1e6", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -181,4 +189,17 @@ def test_check_reports_a_package_where_nothing_is_elastic(prrr: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     rep = json.loads(proc.stdout)
     assert rep["links"] == [] and len(rep["bodies"]) >= 5
-    assert any("nothing is elastic" in w for w in rep["warnings"])
+    assert any("nothing is elastic" in w and "no flex.toml" in w for w in rep["warnings"])
+
+
+def test_a_gepetto_model_as_it_comes_says_what_to_add(third_party_dir: Path) -> None:
+    """example-parallel-robots' Delta loads as it is; it has no flex.toml, so analysing it
+    says so and names its links (the heaviest first: its connecting rods, 4.46 g each in
+    its URDF) and its actuators (robot.yaml's name_mot)."""
+    robot = pinflex.load(third_party_dir / "robot_delta")
+    with pytest.raises(pinflex.PinflexError) as err:
+        pinflex.modes(robot, n=3)
+    msg = str(err.value)
+    assert "no flex.toml" in msg and "flex= or --flex" in msg
+    assert "(its links: connecting_rod2, connecting_rod1, effector" in msg
+    assert msg.endswith("(mot1_rod1, mot1_rod2)")

@@ -377,14 +377,18 @@ class Structure:
                     f"beam {b.name!r}: mass model {b.mass_model!r} is unknown; "
                     f"valid: {', '.join(MASS_MODELS)}"
                 )
-        elastic = bool(self.beams) or any(
-            j.dof > 0 and bool(np.any(j.stiffness > 0.0)) for j in self.joints
-        )
-        if not elastic:  # a valid model that has nothing to analyse
+        if not self.elastic:  # a valid model that has nothing to analyse
             raise AnalysisError(
                 f"robot {self.name!r}: nothing is elastic (no flexible link in flex.toml and "
                 f"no actuator or joint stiffness): it has no natural frequencies"
             )
+
+    @property
+    def elastic(self) -> bool:
+        """True if something deforms: a beam, or a joint with a stiffness."""
+        return bool(self.beams) or any(
+            j.dof > 0 and bool(np.any(j.stiffness > 0.0)) for j in self.joints
+        )
 
     def tree_order(self) -> list[Joint]:
         """The joints ordered from the ground outwards (parents before children)."""

@@ -91,6 +91,7 @@ class FlexConfig:
         modes: default number of modes.
         source: file it came from.
         base_dir: directory of flex.toml (for relative paths).
+        given: False for a robot without flex.toml (every link rigid, no stiffness).
     """
 
     materials: dict[str, Material] = field(default_factory=dict)
@@ -105,6 +106,7 @@ class FlexConfig:
     modes: int = 10
     source: str = "flex.toml"
     base_dir: Path = Path(".")
+    given: bool = False
 
 
 def read_closures(path: Path | None) -> Closures:
@@ -276,7 +278,7 @@ def read_flex(source: Path | dict[str, Any] | None) -> FlexConfig:
         )
     modes = _count(a.get("modes", 10), f"{name}: analysis.modes")
     return FlexConfig(materials, default_material, beam, elements, links, actuators, joints,
-                      poses, pose, modes, name, base)
+                      poses, pose, modes, name, base, given=True)
 
 
 def _signed(x: Any, where: str) -> float:

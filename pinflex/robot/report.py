@@ -22,7 +22,7 @@ from pinflex.robot.limits import outside_limits
 from pinflex.robot.pose import solve_pose
 from pinflex.robot.robot import Robot
 from pinflex.robot.sizes import check_memory
-from pinflex.robot.structure import structure_at
+from pinflex.robot.structure import check_elastic, structure_at
 
 #: A section mass this far from the URDF inertial mass (relative to it) is a warning.
 MASS_MISMATCH = 0.25
@@ -114,6 +114,7 @@ def model_report(robot: Robot, options: Options | Mapping[str, Any] | None = Non
     dofs: int | None = None
     mechanisms: int | None = None
     try:
+        check_elastic(robot, s)
         a = assemble(s, opts.formulation)
         dofs, mechanisms = int(a.n), int(a.mechanisms.shape[1])
     except AnalysisError as exc:  # nothing elastic: still a model to report

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from pinflex.core.inertia import Inertia
 from pinflex.core.joints import offset_columns
 from pinflex.core.structure import Attachment, Beam, Closure, Joint, RigidBody, Structure
-from pinflex.errors import ModelError
+from pinflex.errors import AnalysisError, ModelError
 from pinflex.options import Options
 from pinflex.robot.beams import LocalBeams, beam_key, local_beam, placed, stacked
 from pinflex.robot.kinematics import scratch_data
@@ -37,7 +37,7 @@ from pinflex.robot.topology import joint_points
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
-__all__ = ["Options", "structure_at"]
+__all__ = ["Options", "check_elastic", "structure_at"]
 
 
 def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> Structure:
@@ -79,6 +79,42 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
                      for name, kind, (ba, ra), (bb, rb) in p.closures)
     return Structure(tuple(_beams(robot, data, p, P, opts)), tuple(rigid), tuple(joints),
                      closures, robot.name)
+
+
+#: Links a "nothing is elastic" message names (the heaviest first).
+NAMED_LINKS = 5
+
+
+def check_elastic(robot: Robot, s: Structure) -> None:
+    """Refuse a structure with nothing that deforms, saying what the package lacks.
+
+    The core refuses it too (:meth:`~pinflex.core.structure.Structure.validate`); here
+    the message says what the package lacks and where it goes: links made flexible in
+    its flex.toml, or a flex.toml at all (a model from another collection, such as
+    Gepetto's example-parallel-robots, comes without one), naming the robot's heaviest
+    links and its actuators.
+
+    Raises:
+        AnalysisError: no beam, and no joint with a stiffness.
+    """
+    if s.elastic:
+        return
+    parts = sorted((p for r in s.rigid for p in r.parts), key=lambda p: -p.mass)
+    links = ", ".join(p.name for p in parts[:NAMED_LINKS]) + (", ..." if len(parts)
+                                                              > NAMED_LINKS else "")
+    fx = robot.flex
+    if fx.given:
+        lack = (f"{fx.source} makes no link flexible and gives no actuator or joint a "
+                f"stiffness; add")
+    else:
+        lack = ("it has no flex.toml, so every link is rigid and no joint has a stiffness; "
+                "write one (in the robot's directory, or give it with flex= or --flex) with")
+    acts = ", ".join(robot.actuated)
+    raise AnalysisError(
+        f"robot {robot.name!r}: nothing is elastic: {lack} a [links.NAME] table (section, "
+        f"material) per flexible link (its links: {links or 'none'})"
+        + (f", or give its actuators a stiffness ({acts})" if acts else "")
+    )
 
 
 def _points(robot: Robot, data: pin.Data, p: Plan) -> FloatArray:
