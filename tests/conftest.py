@@ -64,8 +64,9 @@ def require(what: str | Path, *, program: bool = False, module_level: bool = Fal
 
 @pytest.fixture(scope="session", autouse=True)
 def _urdf_cache(tmp_path_factory: pytest.TempPathFactory) -> Any:
-    """The suite keeps URDF facts in its own cache directory (its child processes too),
-    never in the user's; every test that loads a URDF twice reads it from there."""
+    """The suite keeps URDF facts and mesh sections in its own cache directory (its child
+    processes too), never in the user's; every test that loads a URDF twice reads it from
+    there (tests that count cuts or solves use one of their own)."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("PINFLEX_CACHE_DIR", str(tmp_path_factory.mktemp("urdf-cache")))
         yield

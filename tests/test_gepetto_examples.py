@@ -72,7 +72,7 @@ def test_examples_point_at_files_as_they_are():
         assert sorted(p.name for p in (Path(REPO) / "examples" / ex).iterdir()) == ["flex.toml"]
 
 
-def test_cuts_of_one_shape_are_solved_once(monkeypatch):
+def test_cuts_of_one_shape_are_solved_once(monkeypatch, tmp_path):
     """With 20 elements per link the Delta's bars are cut at 80 stations: cuts of the same
     shape, each crossing other triangles of the STL (and off the beam axis), are one
     sectionproperties solve. Reference: the same model solved cut by cut (84816b6, every
@@ -80,6 +80,7 @@ def test_cuts_of_one_shape_are_solved_once(monkeypatch):
     these match within 1e-10 (measured; the 5-bar's within 7.5e-7)."""
     from pinflex.io import mesh_sections as ms
 
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", str(tmp_path / "cache"))  # counts its own solves
     solves = []
     solve = ms._solve
     monkeypatch.setattr(ms, "_solve", lambda *a: solves.append(1) or solve(*a))

@@ -228,6 +228,7 @@ def test_other_options_of_the_same_mesh_cut_nothing_again(tmp_path, monkeypatch)
     """A link's sections depend on its geometry and stations, not on the beam theory or
     the reduction: analyses with those changed reuse the cuts (on the Gepetto Delta they
     took 0.07-0.09 s a call); other elements are other stations, cut anew."""
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", str(tmp_path / "cache"))  # counts its own cuts
     mesh_dir, _ = _packages(tmp_path, "bar")
     cuts = []
     real = ms.cut_polygons
@@ -243,3 +244,91 @@ def test_other_options_of_the_same_mesh_cut_nothing_again(tmp_path, monkeypatch)
     np.testing.assert_array_equal(again.frequencies_hz, first.frequencies_hz)
     pinflex.modes(robot, n=2, elements=6)
     assert len(cuts) > made
+
+
+def _cutting(monkeypatch) -> list[int]:
+    """Counts the cuts made (a cache hit makes none)."""
+    cuts: list[int] = []
+    real = ms.cut_polygons
+    monkeypatch.setattr(ms, "cut_polygons", lambda *a, **k: cuts.append(1) or real(*a, **k))
+    return cuts
+
+
+def test_sections_are_kept_on_disk_between_runs(tmp_path, monkeypatch, caplog):
+    """A command run again on the same mesh package cuts nothing (pinflex.io.section_cache):
+    the reference is the first run's answer, equal bit for bit, with its warning said
+    again (the bar 4 mm off axis); a mesh edited is cut again, and a damaged file is
+    said and cut again."""
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", str(tmp_path / "cache"))
+    mesh_dir, _ = _packages(tmp_path, "bar")
+    bar = trimesh.creation.box(extents=(0.012, 0.02, 0.25))
+    bar.apply_translation([0.0, 0.004, 0.0])
+    bar.export(mesh_dir / "meshes" / "distal_1.stl")
+    cuts = _cutting(monkeypatch)
+
+    def run() -> tuple[np.ndarray, list[str]]:
+        caplog.clear()
+        with caplog.at_level("WARNING", logger="pinflex.io.mesh_sections"):
+            f = pinflex.modes(pinflex.load(mesh_dir), n=4).frequencies_hz
+        return f, [r.getMessage() for r in caplog.records]
+
+    first, said = run()
+    made = len(cuts)
+    files = sorted((tmp_path / "cache").glob("sections-*.json"))
+    assert made > 0 and len(files) == 4  # one per flexible link
+    assert len(said) == 1 and "links.distal_1" in said[0] and "off the beam axis" in said[0]
+    again, said_again = run()
+    assert len(cuts) == made  # nothing cut
+    np.testing.assert_array_equal(again, first)
+    assert said_again == said
+    # an edited mesh is another key: cut again, another answer
+    trimesh.creation.box(extents=(0.012, 0.024, 0.25)).export(mesh_dir / "meshes" /
+                                                              "distal_1.stl")
+    edited, _ = run()
+    assert len(cuts) > made and not np.array_equal(edited, first)
+    # a damaged file is said and cut again. The answer is the cold run's: the edited run
+    # read the proximal links' sections as the first run cut them, where their bar (12 x
+    # 20 mm) shared one solve with distal_1's shifted one (same shape: _shape); cut anew,
+    # they are solved unshifted: 3.1e-7 apart in frequency (measured), within SAME_SHAPE
+    for f in sorted((tmp_path / "cache").glob("sections-*.json")):
+        f.write_text("{not json")
+    made = len(cuts)
+    fixed, said_fixed = run()
+    np.testing.assert_allclose(fixed, edited, rtol=1e-6)
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", "off")
+    np.testing.assert_array_equal(fixed, run()[0])  # the cold run, bit for bit
+    assert len(cuts) > made
+    assert sum("damaged cache file of mesh sections" in m for m in said_fixed) == 4
+
+
+def test_a_command_run_again_imports_no_mesh_library(tmp_path):
+    """The second ``pinflex modes`` on a mesh package imports neither trimesh nor
+    sectionproperties (about 1.4 s of a command on the Gepetto Delta); its output is the
+    first's."""
+    mesh_dir, _ = _packages(tmp_path, "rod")
+    env = {**os.environ, "PINFLEX_CACHE_DIR": str(tmp_path / "cache")}
+    code = ("import sys, json, pinflex; r = pinflex.modes(pinflex.load(sys.argv[1]), n=3); "
+            "print(json.dumps([list(r.frequencies_hz), [m for m in ('trimesh', "
+            "'sectionproperties', 'shapely') if m in sys.modules]]))")
+    import json
+    import subprocess
+
+    out = [json.loads(subprocess.run([sys.executable, "-c", code, str(mesh_dir)], env=env,
+                                     capture_output=True, text=True, check=True,
+                                     timeout=300).stdout) for _ in range(2)]
+    assert out[0][1] == ["trimesh", "sectionproperties", "shapely"]  # the first run cuts
+    assert out[1] == [out[0][0], []]  # the second reads: the same numbers, nothing imported
+
+
+def test_no_sections_are_kept_with_the_cache_off(tmp_path, monkeypatch):
+    """``PINFLEX_CACHE_DIR=off``: every run cuts (and nothing is written anywhere)."""
+    monkeypatch.setenv("PINFLEX_CACHE_DIR", "off")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    mesh_dir, _ = _packages(tmp_path, "rod")
+    cuts = _cutting(monkeypatch)
+    pinflex.modes(pinflex.load(mesh_dir), n=2)
+    made = len(cuts)
+    pinflex.modes(pinflex.load(mesh_dir), n=2)
+    assert len(cuts) == 2 * made > 0
+    assert not (tmp_path / "home").exists() and not (tmp_path / "xdg").exists()

@@ -23,8 +23,9 @@ from conftest import ROBOTS, THIRD_PARTY, require
 
 import pinflex
 from pinflex.errors import PinflexError
+from pinflex.io.disk_cache import KEEP, cache_dir
 from pinflex.io.urdf import read_urdf
-from pinflex.io.urdf_cache import KEEP, cache_dir, read_urdf_cached
+from pinflex.io.urdf_cache import read_urdf_cached
 
 
 @pytest.fixture

@@ -14,7 +14,9 @@ end than :data:`MARGIN` of the span (bosses, clevises and bearing seats at the j
 not the beam). When every cut agrees within :data:`UNIFORM` the link is prismatic and gets
 one section; otherwise each element gets its own.
 
-sectionproperties is the optional extra ``mesh`` (``pip install "pinflex[mesh]"``).
+sectionproperties is the optional extra ``mesh`` (``pip install "pinflex[mesh]"``). A
+link's sections are kept on disk between runs (:mod:`pinflex.io.section_cache`): a run
+that finds them imports neither trimesh nor sectionproperties.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from pinflex.core.elements.beam import local_axes
 from pinflex.core.sections import Section
 from pinflex.errors import MissingExtraError, ModelError
 from pinflex.io.meshes import load_mesh
+from pinflex.io.section_cache import Warnings, load_sections, sections_file, store_sections
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -217,7 +220,6 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
         MissingExtraError: sectionproperties is not installed.
         ModelError: a mesh that is not closed or cannot be cut cleanly, naming the link.
     """
-    _sectionproperties()
     cache = {} if cache is None else cache
     a, b = (np.asarray(e, dtype=float) for e in ends)
     # per link (``where``): each link says its own warnings
@@ -228,8 +230,20 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
     hit = cache.get(key)
     if isinstance(hit, tuple):
         return cast("tuple[Section, ...]", hit)
-    out = _cut_sections(mesh_file, origin, scale, a, b, z_ref, x_ref, element_mids, nu,
-                        where, cache)
+    # kept on disk by a previous run (pinflex.io.section_cache): nothing imported, nothing cut
+    file = sections_file(mesh_file, origin, scale, a, b, z_ref, x_ref, element_mids, nu,
+                         where)
+    kept = None if file is None else load_sections(file)
+    if kept is None:
+        _sectionproperties()
+        out, warnings = _cut_sections(mesh_file, origin, scale, a, b, z_ref, x_ref,
+                                      element_mids, nu, where, cache)
+        if file is not None:
+            store_sections(file, out, warnings)
+    else:
+        out, warnings = kept
+        log.debug("%s: sections of %s from the cache (%s)", where, mesh_file.name, file)
+    _say(warnings, where, mesh_file, cache)
     cache[key] = out
     return out
 
@@ -237,8 +251,11 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
 def _cut_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float], a: FloatArray,
                   b: FloatArray, z_ref: FloatArray, x_ref: FloatArray,
                   element_mids: Sequence[float], nu: float, where: str,
-                  cache: dict[object, object]) -> tuple[Section, ...]:
-    """:func:`mesh_sections` of a link not cut before (``a``, ``b``: its ends)."""
+                  cache: dict[object, object]) -> tuple[tuple[Section, ...], Warnings]:
+    """:func:`mesh_sections` of a link not cut before (``a``, ``b``: its ends).
+
+    Returns its sections and the warnings its cuts give (said by the caller).
+    """
     L = float(np.linalg.norm(b - a))
     axes = local_axes(a[None], b[None], np.stack([z_ref, x_ref])[None])[0]
     mesh = placed_mesh(mesh_file, origin, scale, where)
@@ -250,7 +267,7 @@ def _cut_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float], a
     keys = ("A", "Iy", "Iz", "J")
     vals = np.array([[p[k] for k in keys] for p in props])
     spread = (vals.max(0) - vals.min(0)) / vals.max(0)
-    _warn(props, where, mesh_file, cache)
+    warnings = _warnings(props, where, mesh_file)
     name = mesh_file.name
     if np.all(spread <= UNIFORM):
         mid = int(np.argmin([abs(s - 0.5 * L) for s in st]))
@@ -258,10 +275,10 @@ def _cut_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float], a
         where_cut = ", ".join(f"{s / L:.3g}" for s in sorted(set(st)))
         src = (f"mesh {name}: prismatic, cut at s/L = {where_cut} (spread "
                f"{100 * float(spread.max()):.2g} %), sectionproperties")
-        return (_section(p, src),)
+        return (_section(p, src),), warnings
     return tuple(_section(p, f"mesh {name}: element {k + 1}, cut at s/L = {s / L:.3g}, "
                              f"sectionproperties")
-                 for k, (p, s) in enumerate(zip(props, st, strict=True)))
+                 for k, (p, s) in enumerate(zip(props, st, strict=True))), warnings
 
 
 def _section(p: dict[str, float], source: str) -> Section:
@@ -269,27 +286,36 @@ def _section(p: dict[str, float], source: str) -> Section:
                    source=source)
 
 
-def _warn(props: list[dict[str, float]], where: str, mesh_file: Path,
-          cache: dict[object, object]) -> None:
-    """One warning per link: cuts off the beam axis, or principal axes off local y, z.
+def _warnings(props: list[dict[str, float]], where: str, mesh_file: Path) -> Warnings:
+    """The link's warnings, (kind, message).
 
-    Said once per link and ``cache`` (a robot's): its sections are cut again for other
-    options (another mesh, beam theory or reduction), and the same warning each time
-    was noise.
+    Cuts off the beam axis, or principal axes off local y, z.
     """
-    said = cast("set[tuple[str, str, str]]", cache.setdefault(("warned",), set()))
+    out = []
     off = max(math.hypot(p["cy"], p["cz"]) / math.sqrt(p["A"]) for p in props)
-    if off > 0.1 and (where, mesh_file.name, "off axis") not in said:
-        said.add((where, mesh_file.name, "off axis"))
+    if off > 0.1:
         d = max(math.hypot(p["cy"], p["cz"]) for p in props)
-        log.warning("%s: the cuts of %s have their centroid up to %.3g m off the beam axis "
-                    "(%.0f %% of the section's size); the beam runs through the joints", where,
-                    mesh_file.name, d, 100 * off)
+        out.append(("off axis", f"{where}: the cuts of {mesh_file.name} have their centroid "
+                                f"up to {d:.3g} m off the beam axis ({100 * off:.0f} % of the "
+                                f"section's size); the beam runs through the joints"))
     ang = max(abs(0.5 * math.degrees(math.atan2(-2.0 * p["Iyz"], p["Iy"] - p["Iz"])))
               for p in props)
     prod = max(abs(p["Iyz"]) / math.sqrt(p["Iy"] * p["Iz"]) for p in props)
-    if prod > 0.01 and (where, mesh_file.name, "principal axes") not in said:
-        said.add((where, mesh_file.name, "principal axes"))
-        log.warning("%s: the cuts of %s have principal axes up to %.2g deg from the beam's "
-                    "local y, z; their product of inertia Iyz is ignored", where, mesh_file.name,
-                    ang)
+    if prod > 0.01:
+        out.append(("principal axes", f"{where}: the cuts of {mesh_file.name} have principal "
+                                      f"axes up to {ang:.2g} deg from the beam's local y, z; "
+                                      f"their product of inertia Iyz is ignored"))
+    return out
+
+
+def _say(warnings: Warnings, where: str, mesh_file: Path, cache: dict[object, object]) -> None:
+    """Log a link's warnings, each once per link and ``cache`` (a robot's).
+
+    Its sections are cut again (or read from the disk cache) for other options (another
+    mesh, beam theory or reduction), and the same warning each time was noise.
+    """
+    said = cast("set[tuple[str, str, str]]", cache.setdefault(("warned",), set()))
+    for kind, message in warnings:
+        if (where, mesh_file.name, kind) not in said:
+            said.add((where, mesh_file.name, kind))
+            log.warning("%s", message)

@@ -12,28 +12,23 @@ A file in the cache is used only if every mesh it names is still a file.
 Not kept: a file that does not read (the error is raised at every run), and a read that
 logged a warning or left a mesh unresolved (so the warning is given at every run).
 
-The directory is ``PINFLEX_CACHE_DIR`` if set (``off``: no cache), else the user cache
-directory (``$XDG_CACHE_HOME/pinflex``, ``~/.cache/pinflex``; ``~/Library/Caches/pinflex``
-on macOS; ``%LOCALAPPDATA%/pinflex/Cache`` on Windows). The files are pickles read with an
-unpickler that builds only the facts' own types (pinflex.io.urdf_info, numpy arrays, paths,
-built-in containers). A cache that cannot be written (a read-only home) is logged (INFO) and
-the URDF is read every time.
+The directory and its files are :mod:`pinflex.io.disk_cache`'s. The files are pickles
+read with an unpickler that builds only the facts' own types (pinflex.io.urdf_info,
+numpy arrays, paths, built-in containers).
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import io
 import logging
-import os
 import pickle
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from pinflex.io.disk_cache import cache_dir, installed, read, write
 from pinflex.io.meshes import package_roots
 from pinflex.io.urdf import read_urdf
 from pinflex.io.urdf_info import UrdfInfo
@@ -42,12 +37,6 @@ log = logging.getLogger(__name__)
 
 FORMAT = b"pinflex-urdf-facts-1"
 """Changes when what the cache holds changes."""
-
-KEEP = 256
-"""Most files kept in the cache directory; the oldest are removed beyond it."""
-
-OFF = ("off", "0", "no", "false", "")
-"""Values of ``PINFLEX_CACHE_DIR`` that turn the cache off."""
 
 _READER = ("urdf.py", "urdf_info.py", "meshes.py")  # the sources the facts depend on
 _ALLOWED = frozenset({
@@ -63,29 +52,6 @@ _ALLOWED = frozenset({
                                 "float", "int", "str", "bytes", "bytearray")),
 })
 """The (module, name) pairs a cache file may name: what URDF facts are made of."""
-
-
-def cache_dir() -> Path | None:
-    """The cache directory, or None (no cache).
-
-    None when turned off (``PINFLEX_CACHE_DIR=off``), or when there is no home directory to
-    put it in (logged at INFO).
-    """
-    env = os.environ.get("PINFLEX_CACHE_DIR")
-    try:
-        if env is not None:
-            return None if env.strip().lower() in OFF else Path(env).expanduser()
-        if sys.platform == "win32":
-            base = os.environ.get("LOCALAPPDATA")
-            return Path(base) / "pinflex" / "Cache" if base else None
-        if sys.platform == "darwin":
-            return Path.home() / "Library" / "Caches" / "pinflex"
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        return (Path(xdg) if xdg else Path.home() / ".cache") / "pinflex"
-    except RuntimeError as exc:  # pathlib: "Could not determine home directory"
-        log.info("no URDF cache (%s): the URDF is read at every run; set PINFLEX_CACHE_DIR "
-                 "to a directory", exc)
-        return None
 
 
 def read_urdf_cached(path: Path, package_dir: Path | None = None,
@@ -149,10 +115,7 @@ def _key(path: Path, data: bytes, roots: Sequence[Path]) -> str:
     here = Path(__file__).parent
     for name in _READER:
         h.update((here / name).read_bytes())
-    spec = importlib.util.find_spec("yourdfpy")  # found, not imported
-    if spec is not None and spec.origin:
-        st = Path(spec.origin).stat()
-        h.update(f"{spec.origin}\0{st.st_size}\0{st.st_mtime_ns}".encode())
+    h.update(installed("yourdfpy"))
     return h.hexdigest()[:40]
 
 
@@ -175,12 +138,8 @@ _UNREADABLE = (OSError, EOFError, pickle.UnpicklingError, AttributeError, Import
 
 
 def _load(file: Path) -> UrdfInfo | None:
-    try:
-        blob = file.read_bytes()
-    except FileNotFoundError:
-        return None
-    except OSError as exc:
-        log.debug("%s: cannot read the cache file (%s)", file, exc)
+    blob = read(file)
+    if blob is None:
         return None
     try:
         info = _FactsUnpickler(io.BytesIO(blob)).load()
@@ -196,31 +155,5 @@ def _load(file: Path) -> UrdfInfo | None:
 
 
 def _store(where: Path, file: Path, info: UrdfInfo) -> None:
-    """Write ``file`` atomically; a directory that cannot be written is logged (INFO)."""
-    tmp: str | None = None
-    try:
-        where.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=where, prefix=".urdf-", suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(info, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, file)
-        tmp = None
-    except OSError as exc:
-        log.info("URDF cache %s cannot be written (%s): the URDF is read at every run (set "
-                 "PINFLEX_CACHE_DIR to a writable directory, or to off)", where,
-                 exc.strerror or exc)
-        return
-    finally:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-    _prune(where)
-
-
-def _prune(where: Path) -> None:
-    """Keep the :data:`KEEP` most recently written files."""
-    try:
-        files = sorted(where.glob("urdf-*.pkl"), key=lambda p: p.stat().st_mtime_ns)
-        for old in files[:-KEEP]:
-            old.unlink(missing_ok=True)
-    except OSError as exc:  # another process pruning at the same time
-        log.debug("URDF cache %s: pruning stopped (%s)", where, exc)
+    write(where, "urdf", file, pickle.dumps(info, protocol=pickle.HIGHEST_PROTOCOL),
+          "the URDF is read at every run")
