@@ -203,3 +203,22 @@ def test_a_gepetto_model_as_it_comes_says_what_to_add(third_party_dir: Path) -> 
     assert "no flex.toml" in msg and "flex= or --flex" in msg
     assert "(its links: connecting_rod2, connecting_rod1, effector" in msg
     assert msg.endswith("(mot1_rod1, mot1_rod2)")
+
+
+def test_an_option_given_twice_is_refused() -> None:
+    """argparse keeps the last of a repeated option without a word: two --grid options
+    mapped the second joint alone (a silent wrong answer). Each single-valued option given
+    twice is now one line naming both values; the repeatable ones still repeat."""
+    proc = run_cli("map", "fivebar", "--grid", "mot1=-0.05:0.05:3", "--grid",
+                   "mot2=-0.05:0.05:4", "-n", "2")
+    assert_one_line_error(proc, "--grid is given twice", "'mot1=-0.05:0.05:3'",
+                          "'mot2=-0.05:0.05:4'", "give it once", "comma-separated")
+    proc = run_cli("modes", "fivebar", "-n", "3", "-n", "4")
+    assert_one_line_error(proc, "-n is given twice (3, then 4)")
+    proc = run_cli("modes", "fivebar", "--pose", "home", "--pose", "elbow")
+    assert_one_line_error(proc, "--pose is given twice")
+    proc = run_cli("modes", "fivebar", "-n", "2", "--json", "--stiffness", "mot1=1e3",
+                   "--stiffness", "mot2=1e3")
+    assert proc.returncode == 0, proc.stderr
+    one = run_cli("modes", "fivebar", "-n", "2", "--json", "--stiffness", "mot1=1e3,mot2=1e3")
+    assert json.loads(proc.stdout)["frequencies_hz"] == json.loads(one.stdout)["frequencies_hz"]

@@ -12,7 +12,7 @@ import logging
 import math
 import sys
 from collections.abc import Callable
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from pinflex.errors import ConfigError, PinflexError
 from pinflex.io.package import MAX_POSE, MAX_STIFFNESS
@@ -46,8 +46,41 @@ def setup_logging(verbose: bool) -> None:
     logger.setLevel(logging.INFO if verbose else logging.WARNING)
 
 
+_GIVEN = "_options_given"
+"""The namespace attribute where :class:`_Once` records the options given."""
+
+
+class _Once(argparse.Action):
+    """argparse's ``store``, but an option given twice is an error.
+
+    argparse keeps the last value without a word: ``--grid mot1=.. --grid mot2=..`` mapped
+    over mot2 alone, a silent wrong answer. Options meant to be repeated say so
+    (``action="append"``: ``--stiffness``, ``--package-dir``).
+    """
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        given = namespace.__dict__.setdefault(_GIVEN, {})
+        if option_string is not None and self.dest in given:
+            lists = (" (its items in one, comma-separated)"
+                     if "=" in str(values) and "=" in str(given[self.dest]) else "")
+            parser.error(f"{option_string} is given twice ({given[self.dest]!r}, then "
+                         f"{values!r}): give it once{lists}")
+        given[self.dest] = values
+        setattr(namespace, self.dest, values)
+
+
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line ``pinflex: error: ...`` and exit 2."""
+    """An ArgumentParser whose errors are one line ``pinflex: error: ...`` and exit 2.
+
+    A single-valued option given twice is one of them (:class:`_Once`); subparsers are
+    Parsers too.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _Once)
+        self.register("action", "store", _Once)
 
     def error(self, message: str) -> NoReturn:
         """Print one line naming the option (and its valid choices) and exit with 2."""

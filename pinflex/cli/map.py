@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from pinflex.cli.args import count, pose_arg
+from pinflex.cli.args import Parser, count, pose_arg
 from pinflex.errors import ConfigError, PinflexError
 from pinflex.maps.grid import parse_grid
 from pinflex.maps.mapping import map as run
@@ -175,7 +175,7 @@ def run_map(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m pinflex.cli.map map DIR ...``: the map command on its own."""
-    p = argparse.ArgumentParser(prog="pinflex")
+    p = Parser(prog="pinflex")
     sub = p.add_subparsers(dest="command", required=True)
     add_map_parser(sub)
     args = p.parse_args(argv)
