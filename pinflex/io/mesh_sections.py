@@ -217,7 +217,8 @@ def mesh_sections(mesh_file: Path, origin: FloatArray, scale: Sequence[float],
         the file and its station.
 
     Raises:
-        MissingExtraError: sectionproperties is not installed.
+        MissingExtraError: sectionproperties is not installed (and the sections are not
+            kept on disk from an earlier run).
         ModelError: a mesh that is not closed or cannot be cut cleanly, naming the link.
     """
     cache = {} if cache is None else cache
