@@ -99,6 +99,11 @@ def test_link_with_two_parents(prrr: Path) -> None:
         ("[links.proximal_1]\nsection = { shape = \"circle\", radius = 0.03 }",
          "[links.proximal_1]\nsection = { shape = \"hexagon\", radius = 0.03 }",
          ("hexagon", "circle")),
+        # G and nu both given and 9.85 % apart (E / (2 (1 + 0.45)) = 72.4 GPa, not 79.5):
+        # nu was ignored without a word
+        ("G = 79.545e9", "G = 79.545e9\nnu = 0.45",
+         ("materials.paper_steel", "G = 7.9545e+10 Pa and nu = 0.45 disagree", "9.85 %",
+          "give one of them")),
     ],
 )
 def test_flex_toml_errors(prrr: Path, old: str, new: str, needles: tuple[str, ...]) -> None:
@@ -107,6 +112,15 @@ def test_flex_toml_errors(prrr: Path, old: str, new: str, needles: tuple[str, ..
     assert_one_line_error(proc, "flex.toml", *needles)
     with pytest.raises(PinflexError):
         pinflex.modes(pinflex.load(prrr))
+
+
+def test_g_and_nu_that_agree_are_accepted(prrr: Path) -> None:
+    """Both given and agreeing within G_AGREE (rounded datasheet values: 0.3 against the
+    0.32 of E / 2G - 1, 1.5 % in G): accepted, and G is what is used (the same answer)."""
+    before = pinflex.modes(pinflex.load(prrr), n=3).frequencies_hz
+    edit(prrr / "flex.toml", "G = 79.545e9", "G = 79.545e9\nnu = 0.3")
+    after = pinflex.modes(pinflex.load(prrr), n=3).frequencies_hz
+    assert after.tolist() == before.tolist()
 
 
 def test_unknown_passive_joint(prrr: Path) -> None:

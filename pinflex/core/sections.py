@@ -26,6 +26,13 @@ RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+G_AGREE = 0.05
+"""Relative difference within which a material's G and nu, both given, agree: datasheet
+values are rounded (aluminium's E = 70 GPa, G = 26 GPa and nu = 0.33 differ by 1.2 %,
+steel's 206 GPa, 79.3 GPa and 0.3 by 0.09 %). Beyond it one of them is a mistake (another
+material's, or G in GPa), and the analysis cannot tell which: G is used, nu only checked."""
+
+
 @dataclass(frozen=True)
 class Material:
     """An isotropic linear-elastic material.
@@ -61,23 +68,31 @@ class Material:
             E: Young's modulus [Pa], > 0.
             rho: density [kg/m^3], > 0.
             G: shear modulus [Pa], > 0 (or give ``nu``).
-            nu: Poisson's ratio [-], in (-1, 0.5] (used when ``G`` is absent).
+            nu: Poisson's ratio [-], in (-1, 0.5] (G from it when ``G`` is absent; both
+                given must agree within :data:`G_AGREE`).
             name: label used in error messages (e.g. ``"materials.steel"``).
 
         Raises:
-            ConfigError: a value is missing, not a number, zero or negative.
+            ConfigError: a value is missing, not a number, zero or negative; G and nu
+                that disagree.
         """
         _positive(E, f"{name}.E", "[Pa]", "modulus")
         _positive(rho, f"{name}.rho", "[kg/m^3]", "density")
-        if G is None:
-            if nu is None:
-                raise ConfigError(f"{name}: give G [Pa] or nu [-] (neither is set)")
+        if G is None and nu is None:
+            raise ConfigError(f"{name}: give G [Pa] or nu [-] (neither is set)")
+        G_nu = None
+        if nu is not None:
             if (isinstance(nu, bool) or not isinstance(nu, (int, float))
                     or not -1.0 < float(nu) <= 0.5):
                 raise ConfigError(f"{name}.nu = {nu!r} is not a Poisson ratio in (-1, 0.5]")
-            G = float(E) / (2.0 * (1.0 + float(nu)))
-        _positive(G, f"{name}.G", "[Pa]", "modulus")
-        return Material(E=float(E), G=float(G), rho=float(rho), name=name)
+            G_nu = float(E) / (2.0 * (1.0 + float(nu)))
+        g = _positive(G_nu if G is None else G, f"{name}.G", "[Pa]", "modulus")
+        if G is not None and G_nu is not None and abs(g - G_nu) > G_AGREE * G_nu:
+            raise ConfigError(
+                f"{name}: G = {g:.6g} Pa and nu = {nu!r} disagree (E / (2 (1 + nu)) "
+                f"= {G_nu:.6g} Pa, {100 * abs(g - G_nu) / G_nu:.3g} % apart): give one of them"
+            )
+        return Material(E=float(E), G=g, rho=float(rho), name=name)
 
 
 @dataclass(frozen=True)
