@@ -11,7 +11,7 @@ import gc as _gc
 
 # Importing pinflex imports numpy, scipy, pinocchio and yaml: hundreds of thousands of
 # objects, none of them garbage, that the cyclic collector would otherwise scan again and
-# again while they are made (60-90 ms of a 430-500 ms import on the development machine).
+# again while they are made (50-120 ms of a 430-500 ms import on the development machine).
 # Its collections are held off until the imports are done, and its state is then
 # restored as found; the one collection left runs later (~30 ms), or never in the
 # ``pinflex`` command, which freezes the imported objects (pinflex.cli.main).

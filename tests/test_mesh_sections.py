@@ -11,10 +11,12 @@ The meshes are 128-sided polygons (area -0.04 %, I -0.08 %): frequencies agree t
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -310,9 +312,6 @@ def test_a_command_run_again_imports_no_mesh_library(tmp_path):
     code = ("import sys, json, pinflex; r = pinflex.modes(pinflex.load(sys.argv[1]), n=3); "
             "print(json.dumps([list(r.frequencies_hz), [m for m in ('trimesh', "
             "'sectionproperties', 'shapely') if m in sys.modules]]))")
-    import json
-    import subprocess
-
     out = [json.loads(subprocess.run([sys.executable, "-c", code, str(mesh_dir)], env=env,
                                      capture_output=True, text=True, check=True,
                                      timeout=300).stdout) for _ in range(2)]

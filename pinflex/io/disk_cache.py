@@ -84,8 +84,8 @@ def write(where: Path, kind: str, file: Path, data: bytes, otherwise: str) -> No
         os.replace(tmp, file)
         tmp = None
     except OSError as exc:
-        log.info("%s cache %s cannot be written (%s): %s (set PINFLEX_CACHE_DIR to a "
-                 "writable directory, or to off)", kind, where, exc.strerror or exc, otherwise)
+        log.info("cache %s cannot be written (%s): %s (set PINFLEX_CACHE_DIR to a "
+                 "writable directory, or to off)", where, exc.strerror or exc, otherwise)
         return
     finally:
         if tmp is not None:
