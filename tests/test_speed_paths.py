@@ -69,6 +69,10 @@ def test_equal_links_share_one_craig_bampton_family() -> None:
     keys = [k for k in robot.cache if isinstance(k, tuple) and k[0] == "craig-bampton family"]
     n_reduced = sum(b.reduction is not None for b in res.assembly.structure.beams)
     assert 1 <= len(keys) < n_reduced
+    # keyed by what the legs' matrices are made of (link_matrices_key), not by a digest of
+    # their bytes (45 us a leg)
+    assert all(k[-1][0] == "made from" and k[-1][1][0] == "straight link matrices"
+               for k in keys)
     b = next(b for b in res.assembly.structure.beams if b.reduction is not None)
     shared = robot.cache[keys[0]]
     K, M = shared[0], shared[1]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import MutableMapping
+from collections.abc import Hashable, MutableMapping
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -44,6 +44,7 @@ def craig_bampton_family(
     K: Any, M: Any, boundary: list[int],
     cache: MutableMapping[Any, Any] | None = None,
     lengths: FloatArray | None = None,
+    inputs: Hashable | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, LinkReduction]:
     """Craig-Bampton reduction with every fixed-interface mode, sliceable to fewer.
 
@@ -63,6 +64,10 @@ def craig_bampton_family(
             block of ``Kr`` is then condensed by flexibilities
             (:func:`pinflex.core.chains.chain_condensation`), which does not lose digits
             as the mesh is refined; None: ``Psi^T K Psi``.
+        inputs: what ``K`` and ``M`` are made from, as a value key (equal keys, equal
+            matrices: :func:`~pinflex.core.assembly.links.link_matrices_key`): the cache
+            is keyed by it instead of a digest of their bytes (45 us for a 66-DOF link,
+            a hexapod one-off's 12 legs 0.5 ms).
 
     Returns:
         ``(Kr, Mr, T, reduction)``: (nb + ni, nb + ni) reduced matrices, the (n, nb + ni)
@@ -84,14 +89,19 @@ def craig_bampton_family(
         else:
             Kc, Mc = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(M, dtype=float)
             parts = [Kc, Mc]
-        # sha256: the processors' SHA instructions make it the fastest digest of hashlib
-        # here (31 against blake2b's 49 us for a 66x66 link matrix; a 6-UPS one-off
-        # digests 24 of them); a cache key, not a signature
-        h = hashlib.sha256()
-        for x in parts:
-            h.update(np.ascontiguousarray(x).data)
+        which: Hashable
+        if inputs is not None:
+            which = ("made from", inputs)
+        else:
+            # sha256: the processors' SHA instructions make it the fastest digest of
+            # hashlib here (31 against blake2b's 49 us for a 66x66 link matrix); a cache
+            # key, not a signature
+            h = hashlib.sha256()
+            for x in parts:
+                h.update(np.ascontiguousarray(x).data)
+            which = h.digest()  # equal matrices: equal elements
         key = ("craig-bampton family", big, K.shape, tuple(int(x) for x in boundary),
-               lengths is not None, h.digest())  # equal matrices: equal elements
+               lengths is not None, which)
         hit = cache.get(key)
         if hit is None:
             hit = craig_bampton_family(Kc, Mc, boundary, lengths=lengths)

@@ -19,7 +19,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from pinflex.core.assembly.links import beam_axes, element_lengths, local_link_matrices
+from pinflex.core.assembly.links import (
+    beam_axes,
+    element_lengths,
+    link_matrices_key,
+    local_link_matrices,
+)
 from pinflex.core.elements.beam import local_axes
 from pinflex.core.families import craig_bampton_family, reduction_of
 from pinflex.core.reduction import craig_bampton
@@ -274,7 +279,9 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
     Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
-    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, element_lengths(beam))
+    made_of = link_matrices_key(beam) if beam.local_K is None else None
+    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, element_lengths(beam),
+                                          inputs=made_of)
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
                    recovery=(stations, T), kind="reduced", reduction=red)

@@ -96,15 +96,23 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
     """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
-    args = (tuple(element_lengths(b).tolist()), b.section, b.material, b.theory,
-            b.mass_model == "lumped", b.sections)
+    key = link_matrices_key(b)
     if cache is None:
-        return straight_link_matrices(*args)
-    key = ("straight link matrices", *args)
+        return straight_link_matrices(*key[1:])
     hit = cache.get(key)
     if hit is None:
-        hit = cache[key] = straight_link_matrices(*args)
+        hit = cache[key] = straight_link_matrices(*key[1:])
     return cast("tuple[LinkMatrix, LinkMatrix]", hit)
+
+
+def link_matrices_key(b: Beam) -> tuple[Any, ...]:
+    """What a meshed link's local matrices are made from, as a value key.
+
+    Equal keys, equal matrices (:func:`local_link_matrices`, without matrices of its own):
+    the element lengths, sections, material, theory and mass model.
+    """
+    return ("straight link matrices", tuple(element_lengths(b).tolist()), b.section,
+            b.material, b.theory, b.mass_model == "lumped", b.sections)
 
 
 def beam_axes(b: Beam) -> FloatArray:
