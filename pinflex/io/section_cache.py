@@ -38,9 +38,11 @@ log = logging.getLogger(__name__)
 FORMAT = "pinflex-mesh-sections-1"
 """Changes when what a file holds changes."""
 
-_CODE = (Path(__file__).parent / "mesh_sections.py", Path(__file__).parent / "meshes.py",
-         Path(__file__).parents[1] / "core" / "elements" / "beam.py")
-"""The sources the cuts depend on (the cutting, the mesh reader, the beam's local axes)."""
+_HERE = Path(__file__).parent
+_CODE = (_HERE / "mesh_sections.py", _HERE / "meshes.py", Path(__file__),
+         _HERE.parent / "core" / "elements" / "beam.py", _HERE.parent / "core" / "sections.py")
+"""The sources the sections depend on (the cutting, the mesh reader, this file's format,
+the beam's local axes, the Section record)."""
 
 _LIBRARIES = ("trimesh", "shapely", "sectionproperties")
 
@@ -87,7 +89,7 @@ def load_sections(file: Path) -> tuple[tuple[Section, ...], Warnings] | None:
             raise ValueError("not a file of mesh sections")
         sections = tuple(_section(s) for s in doc["sections"])
         warnings = [(str(k), str(m)) for k, m in doc["warnings"]]
-    except (ValueError, KeyError, TypeError) as exc:  # json's errors are ValueErrors
+    except (ValueError, KeyError, TypeError, RecursionError) as exc:  # json's: ValueErrors
         log.warning("%s: damaged cache file of mesh sections (%s): the link's mesh is cut "
                     "again", file, exc)
         return None

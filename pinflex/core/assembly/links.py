@@ -96,12 +96,14 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
     """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
-    key = link_matrices_key(b)
+    lengths = tuple(element_lengths(b).tolist())
+    args = (lengths, b.section, b.material, b.theory, b.mass_model == "lumped", b.sections)
     if cache is None:
-        return straight_link_matrices(*key[1:])
+        return straight_link_matrices(*args)
+    key = _matrices_key(lengths, b)
     hit = cache.get(key)
     if hit is None:
-        hit = cache[key] = straight_link_matrices(*key[1:])
+        hit = cache[key] = straight_link_matrices(*args)
     return cast("tuple[LinkMatrix, LinkMatrix]", hit)
 
 
@@ -109,10 +111,23 @@ def link_matrices_key(b: Beam) -> tuple[Any, ...]:
     """What a meshed link's local matrices are made from, as a value key.
 
     Equal keys, equal matrices (:func:`local_link_matrices`, without matrices of its own):
-    the element lengths, sections, material, theory and mass model.
+    the element lengths, the numbers of the sections (not where they came from: two
+    links cut from two mesh files of one bar are equal), of the material, the theory and
+    the mass model.
     """
-    return ("straight link matrices", tuple(element_lengths(b).tolist()), b.section,
-            b.material, b.theory, b.mass_model == "lumped", b.sections)
+    return _matrices_key(tuple(element_lengths(b).tolist()), b)
+
+
+def _matrices_key(lengths: tuple[float, ...], b: Beam) -> tuple[Any, ...]:
+    secs = None if b.sections is None else tuple(_numbers(s) for s in b.sections)
+    m = b.material
+    return ("straight link matrices", lengths, _numbers(b.section), (m.E, m.G, m.rho),
+            b.theory, b.mass_model == "lumped", secs)
+
+
+def _numbers(s: Section) -> tuple[Any, ...]:
+    """What of a section the matrices use (its source only names it)."""
+    return (s.A, s.Iy, s.Iz, s.J, s.ky, s.kz, s.shape, s.dims)
 
 
 def beam_axes(b: Beam) -> FloatArray:
