@@ -99,10 +99,7 @@ def assemble_at(
 
 
 def _assemble(robot: Robot, q: FloatArray, opts: Options) -> Assembly:
-    s = structure_at(robot, q, opts)
-    check_finite(s)
-    check_elastic(robot, s)
-    check_memory(s, robot.name)  # before anything of the model's size is allocated
+    s = _checked_structure(robot, q, opts)
     a = assemble(s, opts.formulation, plans=robot.cache)
     check_assembled(a.K, a.M, robot.name)
     return a
@@ -342,7 +339,12 @@ def _prepare(robot: Robot, pose: str | Mapping[str, float] | Target | None, opts
 
 def _structure(robot: Robot, p: Pose, opts: Options) -> Structure:
     """The structure at a pose, checked."""
-    s = structure_at(robot, p.q, opts)
+    return _checked_structure(robot, p.q, opts)
+
+
+def _checked_structure(robot: Robot, q: FloatArray, opts: Options) -> Structure:
+    """The structure at configuration ``q``, checked."""
+    s = structure_at(robot, q, opts)
     check_finite(s)
     check_elastic(robot, s)
     check_memory(s, robot.name)  # before anything of the model's size is allocated
@@ -406,9 +408,7 @@ def reduction_sizing(robot: Robot, n: int, opts: Options, reference: Structure |
                      "assembled link mode is tried first at each pose", exc)
             robot.cache[key] = None
             return None
-        s = structure_at(robot, ref.q, opts)
-        check_finite(s)
-        check_memory(s, robot.name)
+        s = _checked_structure(robot, ref.q, opts)
     if not any(b.reduction is not None for b in s.beams):
         robot.cache[key] = None
         return None

@@ -279,9 +279,9 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
     Kl, Ml = local_link_matrices(beam, cache)
     stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
     dofs = [6 * i + d for i in bn for d in range(6)]
-    made_of = link_matrices_key(beam) if beam.local_K is None else None
-    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, element_lengths(beam),
-                                          inputs=made_of)
+    lengths = element_lengths(beam)
+    made_of = link_matrices_key(beam, lengths) if beam.local_K is None else None
+    Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, lengths, inputs=made_of)
     return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
                    axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
                    recovery=(stations, T), kind="reduced", reduction=red)

@@ -96,33 +96,33 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
     """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
-    lengths = tuple(element_lengths(b).tolist())
-    args = (lengths, b.section, b.material, b.theory, b.mass_model == "lumped", b.sections)
+    key = link_matrices_key(b)
+    args = (key[1], b.section, b.material, b.theory, b.mass_model == "lumped", b.sections)
     if cache is None:
         return straight_link_matrices(*args)
-    key = _matrices_key(lengths, b)
     hit = cache.get(key)
     if hit is None:
         hit = cache[key] = straight_link_matrices(*args)
     return cast("tuple[LinkMatrix, LinkMatrix]", hit)
 
 
-def link_matrices_key(b: Beam) -> tuple[Any, ...]:
+def link_matrices_key(b: Beam, lengths: FloatArray | None = None) -> tuple[Any, ...]:
     """What a meshed link's local matrices are made from, as a value key.
 
     Equal keys, equal matrices (:func:`local_link_matrices`, without matrices of its own):
-    the element lengths, the numbers of the sections (not where they came from: two
-    links cut from two mesh files of one bar are equal), of the material, the theory and
-    the mass model.
+    the element lengths (its second item, a tuple), the numbers of the sections (not
+    where they came from: two links cut from two mesh files of one bar are equal), of the
+    material, the theory and the mass model.
+
+    Args:
+        b: the meshed link.
+        lengths: its :func:`element_lengths`, if the caller has them.
     """
-    return _matrices_key(tuple(element_lengths(b).tolist()), b)
-
-
-def _matrices_key(lengths: tuple[float, ...], b: Beam) -> tuple[Any, ...]:
+    L = element_lengths(b) if lengths is None else lengths
     secs = None if b.sections is None else tuple(_numbers(s) for s in b.sections)
     m = b.material
-    return ("straight link matrices", lengths, _numbers(b.section), (m.E, m.G, m.rho),
-            b.theory, b.mass_model == "lumped", secs)
+    return ("straight link matrices", tuple(L.tolist()), _numbers(b.section),
+            (m.E, m.G, m.rho), b.theory, b.mass_model == "lumped", secs)
 
 
 def _numbers(s: Section) -> tuple[Any, ...]:
