@@ -276,15 +276,15 @@ def reduce_beam_auto(beam: Beam, boundary_nodes: list[int],
     m = beam.nodes.shape[0]
     if m == len(bn):
         return beam
-    Kl, Ml = local_link_matrices(beam, cache)
-    stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
-    dofs = [6 * i + d for i in bn for d in range(6)]
     lengths = element_lengths(beam)
     made_of = link_matrices_key(beam, lengths) if beam.local_K is None else None
+    Kl, Ml = local_link_matrices(beam, cache, made_of)
+    stations = np.linalg.norm(beam.nodes - beam.nodes[0], axis=1)
+    dofs = [6 * i + d for i in bn for d in range(6)]
     Kr, Mr, T, red = craig_bampton_family(Kl, Ml, dofs, cache, lengths, inputs=made_of)
-    return replace(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
-                   axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
-                   recovery=(stations, T), kind="reduced", reduction=red)
+    return evolve(beam, nodes=beam.nodes[bn].copy(), local_K=Kr, local_M=Mr,
+                  axes=beam_axes(beam), n_internal=Kr.shape[0] - len(dofs),
+                  recovery=(stations, T), kind="reduced", reduction=red)
 
 
 def _superelement(robot: Robot, ln: str, M: pin.SE3, ends: list[FloatArray], brk: list[float],

@@ -84,8 +84,8 @@ def element_lengths(b: Beam) -> FloatArray:
     return np.round(L, 12)
 
 
-def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
-                        ) -> tuple[LinkMatrix, LinkMatrix]:
+def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None,
+                        key: tuple[Any, ...] | None = None) -> tuple[LinkMatrix, LinkMatrix]:
     """Stiffness and mass of a link in its own axes (:func:`beam_axes`), over its raw DOFs.
 
     Args:
@@ -93,10 +93,11 @@ def local_link_matrices(b: Beam, cache: MutableMapping[Any, Any] | None = None
         cache: the caller's cache (a Robot's): links with equal element lengths, sections,
             material and theory (the legs of a hexapod) share one pair of read-only
             matrices, keyed by those values.
+        key: the link's :func:`link_matrices_key`, if the caller has it.
     """
     if b.local_K is not None and b.local_M is not None:
         return b.local_K, b.local_M
-    key = link_matrices_key(b)
+    key = link_matrices_key(b) if key is None else key
     args = (key[1], b.section, b.material, b.theory, b.mass_model == "lumped", b.sections)
     if cache is None:
         return straight_link_matrices(*args)
