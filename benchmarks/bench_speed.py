@@ -92,13 +92,32 @@ def paired(fa: Callable[[], object], fb: Callable[[], object], repeat: int
            ) -> tuple[float, float]:
     """Best times of ``fa`` and ``fb`` run in turn (a load that comes and goes on the
     shared machine then weighs on both sides alike)."""
+    ta, tb = rounds_in_turn(fa, fb, repeat)
+    return min(ta), min(tb)
+
+
+def rounds_in_turn(fa: Callable[[], object], fb: Callable[[], object], repeat: int
+                   ) -> tuple[list[float], list[float]]:
+    """The times of ``fa`` and ``fb`` in each of ``repeat`` rounds, run in turn."""
     ta, tb = [], []
     for _ in range(repeat):
         for f, ts in ((fa, ta), (fb, tb)):
             t = time.perf_counter()
             f()
             ts.append(time.perf_counter() - t)
-    return min(ta), min(tb)
+    return ta, tb
+
+
+def per_round(ta: list[float], tb: list[float], per_a: int = 1) -> str:
+    """The ratio ``tb / (ta / per_a)`` of each round: its median and range.
+
+    Beside the ratio of the best times (what the targets are judged on): the host's slow
+    spells last seconds and come and go within a run (a 6-UPS pose took 3.0 ms, then 5.5
+    ms, minutes apart, at one pure-Python loop speed, 20-24 ns), and a round's two sides
+    run within a quarter of a second of each other.
+    """
+    r = np.array(tb) / (np.array(ta) / per_a)
+    return f"per round (in turn): median {np.median(r):.3g}x, {r.min():.3g}-{r.max():.3g}x"
 
 
 def run_process(argv: list[str], env: dict[str, str] | None = None) -> None:
@@ -373,12 +392,13 @@ def main() -> None:
                 an.modes(p)
 
         t_pf, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
-        t_pf2, t_eq = paired(sweep, lambda el=el_eq, f=opensees: f(el), args.repeat)
-        t_pf = min(t_pf, t_pf2) / len(ps)
+        r_pf, r_eq = rounds_in_turn(sweep, lambda el=el_eq, f=opensees: f(el), args.repeat)
+        t_pf, t_eq = min(t_pf, min(r_pf)) / len(ps), min(r_eq)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose; OpenSees at equal accuracy "
               f"({el_eq} elements) {t_eq * 1e3:7.2f} ms/pose -> {t_eq / t_pf:5.3g}x"
               + target(name, "repeated", t_eq / t_pf)
-              + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_pf:.3g}x")
+              + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_pf:.3g}x; "
+              + per_round(r_pf, r_eq, len(ps)) + " at equal accuracy")
         # the same poses given at once, as a user with a list of poses can give them
         # (Analyzer.modes_many: each pose's answer is the one above, bit for bit)
         t_many, t_eq3 = paired(lambda an=an, ps=ps: an.modes_many(ps),
@@ -421,7 +441,8 @@ def main() -> None:
 
         saved = os.environ.get("PINFLEX_CACHE_DIR")
         os.environ["PINFLEX_CACHE_DIR"] = "off"
-        t_one, t_eq1 = paired(one_off, lambda el=el_eq, f=opensees: f(el), args.repeat)
+        r_one, r_eq1 = rounds_in_turn(one_off, lambda el=el_eq, f=opensees: f(el), args.repeat)
+        t_one, t_eq1 = min(r_one), min(r_eq1)
         os.environ["PINFLEX_CACHE_DIR"] = str(tmp / "urdf-cache")
         one_off()  # writes the facts
         t_cached = best(one_off, args.repeat)
@@ -435,7 +456,7 @@ def main() -> None:
               f"{t_eq * 1e3:7.2f} ms -> {t_eq / t_one:5.3g}x" + target(name, "one-off",
                                                                      t_eq / t_one)
               + f"; OpenSees on the same mesh -> {t_os / t_one:.3g}x; with the URDF facts "
-              f"cached {t_cached * 1e3:.2f} ms")
+              f"cached {t_cached * 1e3:.2f} ms; " + per_round(r_one, r_eq1))
         print(new_process(pkg, call.format(n=N, el=el), args.repeat,
                           call.format(n=N, el=el_eq)))
         # map throughput, one process
@@ -488,6 +509,7 @@ def main() -> None:
               f"(Analyzer.modes) {t_each / len(poses) * 1e3:.2f} ms -> "
               f"{t_each / t_many:.2f}x")
     shutil.rmtree(tmp, ignore_errors=True)
+    print(host_speed(args.repeat).replace("host:", "host at the end:", 1))
 
 
 if __name__ == "__main__":
