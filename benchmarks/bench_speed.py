@@ -71,7 +71,11 @@ from pinflex._blas import one_blas_thread  # noqa: E402
 from pinflex.analysis import eigens, reduction_sizing, solve_structure  # noqa: E402
 from pinflex.core.assembly import assemble  # noqa: E402
 from pinflex.core.assembly.batch import assemble_many  # noqa: E402
-from pinflex.core.autoreduce import error_estimates_many, sized_trial  # noqa: E402
+from pinflex.core.autoreduce import (  # noqa: E402
+    error_estimates,
+    error_estimates_many,
+    sized_trial,
+)
 from pinflex.core.solvers.modal import solve as modal_solve  # noqa: E402
 from pinflex.robot.pose import Pose, solve_pose, solve_poses  # noqa: E402
 from pinflex.robot.structure import structure_at  # noqa: E402
@@ -290,6 +294,40 @@ def stages(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> Non
           + f" (rest of solve_structure: error bounds, truncation, checks {rest:.2f})")
 
 
+def locality(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> None:
+    """The same work pose by pose and stage by stage, in turn: what the pipeline's order costs.
+
+    One by one, each pose goes through the stages of :func:`stages` (loop closure,
+    structure, the links' trial, assembly, eigensolve, error bounds) before the next; stage
+    by stage, each stage runs for all the poses before the next stage. The arithmetic is
+    the same; the second keeps each stage's code and data in the processor's caches
+    between calls. Medians of ``repeat`` rounds, the two orders in turn.
+    """
+    opts = pinflex.Options()
+    sizing = reduction_sizing(robot, N, opts)
+
+    def pose_by_pose() -> None:
+        for p in ps:
+            s = structure_at(robot, solve_pose(robot, p).q, opts)
+            a = assemble(sized_trial(s, sizing)[0], plans=robot.cache)
+            e = modal_solve(a.K, a.M, N, a.mechanisms, check_symmetric=False)
+            error_estimates(a, e.omega2, e.shapes)
+
+    def stage_by_stage() -> None:
+        ss = [structure_at(robot, q, opts) for q in [solve_pose(robot, p).q for p in ps]]
+        asms = [assemble(sized_trial(s, sizing)[0], plans=robot.cache) for s in ss]
+        eigs = [modal_solve(a.K, a.M, N, a.mechanisms, check_symmetric=False) for a in asms]
+        for a, e in zip(asms, eigs, strict=True):
+            error_estimates(a, e.omega2, e.shapes)
+
+    with one_blas_thread():
+        t_pose, t_stage = rounds_in_turn(pose_by_pose, stage_by_stage, repeat)
+    a, b = np.median(t_pose) / len(ps) * 1e3, np.median(t_stage) / len(ps) * 1e3
+    print(f"  the same {len(ps)} poses' stages pose by pose {a:.2f} ms a pose, stage by stage "
+          f"{b:.2f} ms (medians of {repeat} rounds in turn): the order alone costs "
+          f"{a / b - 1:.0%}")
+
+
 def _closed(p: Pose | Exception) -> Pose:
     """A pose of :func:`solve_poses`, or its error raised (the benchmark's poses close)."""
     if isinstance(p, Exception):
@@ -433,6 +471,7 @@ def main() -> None:
               f"{err_lo:.1e}); OpenSees' coarsest mesh as accurate ({el_lo} elements, "
               f"{err_os_lo:.1e}) {t_os_lo * 1e3:.2f} ms/pose -> {t_os_lo / t_lo:5.3g}x")
         stages(robot, ps, args.repeat)
+        locality(robot, ps, args.repeat)
 
         # one-off: load + first modes (a new Robot: its caches empty), the URDF read as on
         # a first run (the disk cache of URDF facts off); then with the facts cached

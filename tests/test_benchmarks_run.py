@@ -64,6 +64,13 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
                           r"closure \(together\) [0-9.]+, .*; total [0-9.]+", out)) == 2
     assert len(re.findall(r"analysed 32 at a time \(Analyzer.modes_many: assembled together\) "
                           r"[0-9.]+ ms a pose, one by one \(Analyzer.modes\) [0-9.]+ ms", out)) == 2
+    # each round's ratio beside the best times' (repeated poses and one-off, each robot),
+    # the pipeline's order against stage by stage, and the host read again at the end
+    assert len(re.findall(r"per round \(in turn\): median [0-9.e+]+x, [0-9.e+]+-[0-9.e+]+x",
+                          out)) == 4
+    assert len(re.findall(r"stages pose by pose [0-9.]+ ms a pose, stage by stage [0-9.]+ ms",
+                          out)) == 2
+    assert re.search(r"host at the end: pure-Python loop \d+ ns per iteration", out)
 
 
 def test_bench_maps_runs_and_default_maps_are_within_the_target() -> None:
