@@ -300,8 +300,10 @@ def locality(robot: pinflex.Robot, ps: list[dict[str, float]], repeat: int) -> N
     One by one, each pose goes through the stages of :func:`stages` (loop closure,
     structure, the links' trial, assembly, eigensolve, error bounds) before the next; stage
     by stage, each stage runs for all the poses before the next stage. The arithmetic is
-    the same; the second keeps each stage's code and data in the processor's caches
-    between calls. Medians of ``repeat`` rounds, the two orders in turn.
+    the same; stage by stage, each stage's code (the interpreter's, numpy's, LAPACK's,
+    Pinocchio's) runs again before other code displaces it from the processor's caches
+    and branch predictors, the likely reason it is faster (this machine shows no hardware
+    counters to confirm it). Medians of ``repeat`` rounds, the two orders in turn.
     """
     opts = pinflex.Options()
     sizing = reduction_sizing(robot, N, opts)
