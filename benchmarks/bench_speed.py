@@ -118,7 +118,7 @@ def per_round(ta: list[float], tb: list[float], per_a: int = 1) -> str:
     Beside the ratio of the best times (what the targets are judged on): the host's slow
     spells last seconds and come and go within a run (a 6-UPS pose took 3.0 ms, then 5.5
     ms, minutes apart, at one pure-Python loop speed, 20-24 ns), and a round's two sides
-    run within a quarter of a second of each other.
+    run within a third of a second of each other.
     """
     r = np.array(tb) / (np.array(ta) / per_a)
     return f"per round (in turn): median {np.median(r):.3g}x, {r.min():.3g}-{r.max():.3g}x"
