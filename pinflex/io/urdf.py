@@ -66,6 +66,12 @@ def check_inertia(mass: float, inertia: FloatArray, where: str) -> None:
     tensors on small parts (17 of example-robot-data 6.0.0's URDFs) and refusing the whole
     robot would stop the user where a warning tells them what to fix.
 
+    Args:
+        mass: [kg], finite.
+        inertia: (3, 3) about the centre of mass [kg m^2], finite (the reader checks both
+            first).
+        where: the file and link, for messages.
+
     Raises:
         ModelError: naming ``where`` and the values.
     """
