@@ -13,8 +13,13 @@ import gc as _gc
 # objects, none of them garbage, that the cyclic collector would otherwise scan again and
 # again while they are made (50-120 ms of a 430-500 ms import on the development machine).
 # Its collections are held off until the imports are done, and its state is then
-# restored as found; the one collection left runs later (~30 ms), or never in the
-# ``pinflex`` command, which freezes the imported objects (pinflex.cli.main).
+# restored as found. Re-enabled as such, it would at once collect its young generation,
+# all that the imports made (a 44 ms collection at the end of a 0.63 s import, seen with
+# gc.callbacks): the objects are first put with the oldest (gc.freeze, then gc.unfreeze,
+# which resets the young generation's count), where they wait for the next full
+# collection, as long-lived objects do, or for the ``pinflex`` command's gc.freeze
+# (pinflex.cli.main). Not done if objects were frozen before (unfreezing would release
+# them), nor when the collector was off.
 _collecting = _gc.isenabled()
 _gc.disable()
 try:
@@ -30,6 +35,9 @@ try:
     from pinflex.robot.robot import Robot, load
 finally:
     if _collecting:
+        if not _gc.get_freeze_count():
+            _gc.freeze()
+            _gc.unfreeze()
         _gc.enable()
 del _collecting, _gc
 

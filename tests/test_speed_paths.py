@@ -229,12 +229,25 @@ def test_import_pinflex_leaves_feature_modules_unimported() -> None:
 def test_import_pinflex_restores_the_garbage_collector_as_found() -> None:
     """``import pinflex`` holds the cyclic collector off while it imports (pinflex/__init__.py)
     and leaves it as it found it: on stays on, off stays off, and the package keeps no name
-    of it. The ``pinflex`` command freezes the imported objects, ``main`` does not."""
+    of it. With the collector on, what the imports made waits with the oldest objects (the
+    middle generation is empty: no collection of the young one ran or is due at once);
+    objects frozen before stay frozen. The ``pinflex`` command freezes the imported
+    objects, ``main`` does not."""
     code = """
 import gc, sys
-on = sys.argv[1] == "on"
+on = sys.argv[1] != "off"
 (gc.enable if on else gc.disable)()
+frozen = []
+if sys.argv[1] == "frozen":
+    frozen = [[] for _ in range(10)]
+    gc.freeze()
+before = gc.get_freeze_count()
 import pinflex
+if sys.argv[1] == "on":
+    assert len(gc.get_objects(generation=1)) < 1000, len(gc.get_objects(generation=1))
+    assert gc.get_count()[0] < gc.get_threshold()[0], gc.get_count()
+assert (gc.get_freeze_count() > 0) is (before > 0), (before, gc.get_freeze_count())
+gc.unfreeze()
 import pinflex.cli
 assert gc.isenabled() is on, gc.isenabled()
 assert not hasattr(pinflex, "_gc") and not hasattr(pinflex, "_collecting")
@@ -243,7 +256,7 @@ assert pinflex.cli.main(["robots"]) == 0 and gc.get_freeze_count() == 0
 sys.argv = ["pinflex", "robots"]
 assert pinflex.cli.command() == 0 and gc.get_freeze_count() > 0
 """
-    for state in ("on", "off"):
+    for state in ("on", "off", "frozen"):
         proc = subprocess.run([sys.executable, "-c", code, state], capture_output=True,
                               text=True, timeout=120)
         assert proc.returncode == 0, proc.stderr[-2000:]

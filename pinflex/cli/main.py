@@ -239,8 +239,9 @@ def command() -> int:
 
     The process is the command's own, so the objects its imports made live as long as it
     does: they are frozen out of the garbage collector's scans (``gc.freeze``), which
-    spares the one collection ``import pinflex`` leaves (~30 ms of a 0.4-0.5 s command on
-    the development machine). :func:`main`, called in a process of the caller's, does not.
+    spares the full collection that would scan them (``import pinflex`` leaves them with
+    the oldest objects: pinflex/__init__.py). :func:`main`, called in a process of the
+    caller's, does not.
     """
     gc.freeze()
     return main()
