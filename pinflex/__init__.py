@@ -18,8 +18,10 @@ import gc as _gc
 # gc.callbacks): the objects are first put with the oldest (gc.freeze, then gc.unfreeze,
 # which resets the young generation's count), where they wait for the next full
 # collection, as long-lived objects do, or for the ``pinflex`` command's gc.freeze
-# (pinflex.cli.main). Not done if objects were frozen before (unfreezing would release
-# them), nor when the collector was off.
+# (pinflex.cli.main). So do the process's young objects made before the import: their
+# garbage waits for that full collection too (in a new process it came once about 93 k
+# more objects had been kept). Not done if objects were frozen before (unfreezing would
+# release them), nor when the collector was off.
 _collecting = _gc.isenabled()
 _gc.disable()
 try:
