@@ -155,3 +155,24 @@ def test_assembled_matrices_are_exactly_symmetric(options):
         # off-diagonal 1.2e-13, as before)
         G = trusted.shapes.T @ M @ trusted.shapes
         assert np.abs(G - np.eye(G.shape[0])).max() <= 1e-12, name
+
+
+@pytest.mark.parametrize("name, first, pose", [
+    ("fivebar", {"mot1": -0.15, "mot2": -0.15}, {"mot1": 0.1, "mot2": 0.03}),
+    ("3t1r", {"mot1": 0.05}, {"mot2": -0.05}),
+    ("stewart", {"mot_1": 0.01}, {"mot_2": -0.015, "mot_4": 0.01}),
+])
+def test_a_poses_answer_does_not_depend_on_the_poses_analysed_before(name, first, pose):
+    """The same bits on a new Robot and on one that analysed another pose first (or the
+    default pose). What a Robot finds once from its geometry (the links' beams in their
+    frames, the compound joints) is found at its neutral configuration; found at the first
+    pose asked, it carried that pose's rounding: measured before, the frequencies differed
+    by up to 1.2e-14 (five-bar), 3.8e-15 (6-UPS) and 6.8e-11 (3T1R)."""
+    alone = pinflex.modes(pinflex.load(name), pose, n=6)
+    for before in (first, None):
+        robot = pinflex.load(name)
+        pinflex.modes(robot, before, n=6)
+        again = pinflex.modes(robot, pose, n=6)
+        np.testing.assert_array_equal(again.frequencies_hz, alone.frequencies_hz)
+        np.testing.assert_array_equal(again.shapes, alone.shapes)
+        np.testing.assert_array_equal(again.error_estimate, alone.error_estimate)

@@ -41,3 +41,18 @@ def scratch_data(robot: Robot) -> pin.Data:
     if holder.data is None:
         holder.data = robot.model.createData()
     return holder.data
+
+
+def neutral_data(robot: Robot) -> pin.Data:
+    """A new Pinocchio data at the robot's neutral configuration, its frames placed.
+
+    Where what is found once per Robot from the geometry (the compound joints, the links'
+    beams in their own frames) is found: always at the same configuration, so that a
+    pose's answer is the same bits whatever pose was analysed first. The neutral
+    configuration need not close the loops: what is found there are placements on one
+    body, the same at every configuration (:func:`pinflex.robot.plan.plan`,
+    :mod:`pinflex.robot.structure`).
+    """
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+    return data

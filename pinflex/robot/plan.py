@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from pinflex.core.structure import GROUND
 from pinflex.errors import ConfigError, ModelError
 from pinflex.options import LOCKED, Options
+from pinflex.robot.kinematics import neutral_data
 from pinflex.robot.robot import Robot
 from pinflex.robot.topology import (
     EffJoint,
@@ -127,10 +128,11 @@ class Plan:
     attachments: dict[str, tuple[tuple[str, int], ...]]
 
 
-def plan(robot: Robot, data: pin.Data, opts: Options) -> Plan:
-    """The robot's :class:`Plan` for these options (cached; built at the pose of ``data``).
+def plan(robot: Robot, opts: Options) -> Plan:
+    """The robot's :class:`Plan` for these options (cached).
 
-    The compound joints are found once per Robot, at the first pose asked.
+    The compound joints are found once per Robot, at its neutral configuration
+    (:func:`~pinflex.robot.kinematics.neutral_data`), whatever pose is asked first.
 
     Raises:
         ConfigError, ModelError: what cannot be modelled, naming the link or frame.
@@ -144,7 +146,7 @@ def plan(robot: Robot, data: pin.Data, opts: Options) -> Plan:
     flexible = flexible_links(robot)
     topo = cast("tuple[dict[str, str], list[EffJoint]] | None", robot.cache.get("topology"))
     if topo is None:
-        _, origins, scale = joint_points(robot, data)
+        _, origins, scale = joint_points(robot, neutral_data(robot))
         topo = (groups(robot, flexible), effective_joints(robot, flexible, origins, scale))
         robot.cache["topology"] = topo
     group, eff = topo

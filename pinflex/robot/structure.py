@@ -29,7 +29,7 @@ from pinflex.core.structure import Attachment, Beam, Closure, Joint, RigidBody, 
 from pinflex.errors import AnalysisError, ModelError
 from pinflex.options import Options
 from pinflex.robot.beams import LocalBeams, beam_key, local_beam, placed, stacked
-from pinflex.robot.kinematics import scratch_data
+from pinflex.robot.kinematics import neutral_data, scratch_data
 from pinflex.robot.plan import Plan, plan
 from pinflex.robot.robot import Robot
 from pinflex.robot.topology import joint_points
@@ -56,7 +56,7 @@ def structure_at(robot: Robot, q: FloatArray, opts: Options | None = None) -> St
     data = scratch_data(robot)
     pin.computeJointJacobians(model, data, q)  # and the forward kinematics
     pin.updateFramePlacements(model, data)
-    p = plan(robot, data, opts)
+    p = plan(robot, opts)
     P = _points(robot, data, p)
     axes = _axes(data.J, P, p)
     joints = []
@@ -149,7 +149,7 @@ def _beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options) 
         if opts.reduction is False and opts.reduce is not False:
             log.info("formulation 'condensed': the meshed links are analysed on the full "
                      "mesh (automatic reduction is for the exact formulation)")
-        local = robot.cache[key] = stacked(_local_beams(robot, data, p, P, opts))
+        local = robot.cache[key] = stacked(_local_beams(robot, p, opts))
     if not local.beams:
         return []
     Ms = [pin.updateFramePlacement(model, data, fid) for _, fid, _ in p.beams]
@@ -157,15 +157,19 @@ def _beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options) 
                   np.array([M.translation for M in Ms]))
 
 
-def _local_beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Options
-                 ) -> list[Beam]:
+def _local_beams(robot: Robot, p: Plan, opts: Options) -> list[Beam]:
     """Every flexible link's beam in its own frame.
 
-    Those not yet built are built at this pose (its attachments, the robot's size here).
+    Those not yet built are built from the robot at its neutral configuration (its
+    attachments there, its size there; :func:`~pinflex.robot.kinematics.neutral_data`),
+    not at the pose asked: a link's attachments in its own frame are the same at every
+    pose but for rounding, and the pose asked first would set that rounding for every
+    pose after it (a five-bar's frequencies at one pose differed by 7e-15 with the pose
+    analysed before it, 2026-12-25).
     """
     out = []
     nf = len(robot.model.frames)
-    scale: float | None = None
+    at: tuple[pin.Data, FloatArray, float] | None = None  # the neutral configuration's
     for ln, fid, attached in p.beams:
         if not attached:
             raise ModelError(f"{robot.flex.source}: links.{ln} is not attached to the robot's "
@@ -175,8 +179,10 @@ def _local_beams(robot: Robot, data: pin.Data, p: Plan, P: FloatArray, opts: Opt
                              f"Pinocchio model: its beam cannot be placed")
         local = cast("Beam | None", robot.cache.get(beam_key(ln, opts)))
         if local is None:
-            if scale is None:
-                scale = joint_points(robot, data)[2]
+            if at is None:
+                data = neutral_data(robot)
+                at = (data, _points(robot, data, p), joint_points(robot, data)[2])
+            data, P, scale = at
             atts = [(label, P[r].copy()) for label, r in p.attachments[ln]]
             M = pin.updateFramePlacement(robot.model, data, fid)
             local = local_beam(robot, ln, M, atts, data, opts, scale)
