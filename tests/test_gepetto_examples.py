@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import os
 import runpy
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +92,23 @@ def test_cuts_of_one_shape_are_solved_once(monkeypatch, tmp_path):
     assert len(solves) == 2  # rod2's cut differs from the other three bars'
     np.testing.assert_allclose(f, [1154.442389, 1303.0250663, 2045.2153006, 2525.8302423],
                                rtol=1e-8)
+
+
+@pytest.mark.parametrize("start", ["fork", "spawn"])
+def test_a_map_in_processes_warns_once(start, tmp_path):
+    """``pinflex map --processes 2`` of the Delta: each of its four mesh-section warnings
+    once, as in one process. The map's first pose is analysed before the workers start and
+    they get the robot with its cache (the sections, the reduction's sizing, the plans);
+    before, each worker cut the sections again and said every warning again (8 lines, seen
+    with both start methods, 2026-12-25)."""
+    env = dict(os.environ, PINFLEX_MP_START=start, PINFLEX_CACHE_DIR=str(tmp_path / "cache"))
+    run = subprocess.run(
+        [sys.executable, "-m", "pinflex", "map", str(THIRD_PARTY / "robot_delta"), "--flex",
+         str(REPO / "examples" / "gepetto_delta" / "flex.toml"), "--grid",
+         "mot1_rod1=-0.1:0.1:3,mot1_rod2=-0.1:0.1:3", "-n", "2", "--processes", "2"],
+        capture_output=True, text=True, env=env, timeout=300, check=False)
+    assert run.returncode == 0, run.stderr
+    assert "9 poses, 9 analysed, 0 failed" in run.stdout
+    said = [line for line in run.stderr.splitlines() if "off the beam axis" in line]
+    for link in ("connecting_rod1", "connecting_rod2", "rod1", "rod2"):
+        assert sum(f"links.{link}:" in line for line in said) == 1, run.stderr

@@ -6,6 +6,7 @@ import csv
 import importlib.util
 import io
 import json
+import tempfile
 import time
 from pathlib import Path
 
@@ -347,25 +348,30 @@ def test_tracker_mac_is_the_mean_mac_over_its_neighbours() -> None:
 
 
 def test_processes_give_the_same_numbers(full: maps.MapResult) -> None:
+    # the same bits: a pose's answer does not depend on which process analysed it, nor on
+    # what that process analysed before (tests/test_invariants.py)
     par = maps.map("2prrr", grid=GRID, n=4, processes=2, chunk_size=2)
-    np.testing.assert_allclose(par.frequencies_hz, full.frequencies_hz, rtol=1e-10)
-    np.testing.assert_allclose(par.tracked_hz, full.tracked_hz, rtol=1e-10)
+    np.testing.assert_array_equal(par.frequencies_hz, full.frequencies_hz)
+    np.testing.assert_array_equal(par.tracked_hz, full.tracked_hz)
     np.testing.assert_array_equal(par.mechanisms, full.mechanisms)
 
 
 def test_spawned_processes_give_the_same_numbers(full: maps.MapResult,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+                                                 monkeypatch: pytest.MonkeyPatch,
+                                                 tmp_path: Path) -> None:
     # The start method of macOS and Windows (Linux forks by default).
     monkeypatch.setenv("PINFLEX_MP_START", "spawn")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where the job's file goes
     par = maps.map("2prrr", grid=GRID, n=4, processes=2, chunk_size=4)
-    np.testing.assert_allclose(par.frequencies_hz, full.frequencies_hz, rtol=1e-10)
+    np.testing.assert_array_equal(par.frequencies_hz, full.frequencies_hz)
+    assert not list(tmp_path.iterdir())  # the workers' job file is removed
 
 
 def test_dask_local_cluster(robot: pinflex.Robot, full: maps.MapResult) -> None:
     pytest.importorskip("dask.distributed")
     res = maps.map(robot, grid=GRID, n=4, scheduler="local", processes=2, chunk_size=3)
-    np.testing.assert_allclose(res.frequencies_hz, full.frequencies_hz, rtol=1e-10)
-    np.testing.assert_allclose(res.tracked_hz, full.tracked_hz, rtol=1e-10)
+    np.testing.assert_array_equal(res.frequencies_hz, full.frequencies_hz)
+    np.testing.assert_array_equal(res.tracked_hz, full.tracked_hz)
 
 
 def test_dask_address_that_does_not_answer(robot: pinflex.Robot) -> None:

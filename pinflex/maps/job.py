@@ -23,7 +23,7 @@ from pinflex.errors import PinflexError
 from pinflex.options import Options
 from pinflex.results import ModalResult
 from pinflex.robot.pose import Target
-from pinflex.robot.robot import Robot, load
+from pinflex.robot.robot import Robot
 
 FloatArray = NDArray[np.float64]
 
@@ -80,7 +80,7 @@ class Job:
 
     Attributes:
         key: hash of the arguments (also the cache key of a worker's analyser).
-        robot: the Robot, or (path, closures, flex) for workers to load it themselves.
+        robot: the Robot, with what its cache holds (see ``pinflex.maps.mapping._primed``).
         kind: "actuators" or "platform".
         axes: axis names.
         values: per axis, the values.
@@ -96,7 +96,7 @@ class Job:
     """
 
     key: str
-    robot: Robot | tuple[str, str | None, str | None]
+    robot: Robot
     kind: str
     axes: tuple[str, ...]
     values: tuple[tuple[float, ...], ...]
@@ -120,11 +120,7 @@ class Evaluator:
 
     def __init__(self, job: Job) -> None:
         self.job = job
-        if isinstance(job.robot, Robot):
-            self.robot = job.robot
-        else:
-            path, closures, flex = job.robot
-            self.robot = load(path, closures=closures, flex=flex)
+        self.robot = job.robot
         self._analyzer = Analyzer(self.robot, n=job.n, options=job.options)
         self._warned = False
 

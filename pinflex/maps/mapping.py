@@ -33,6 +33,7 @@ import logging
 import math
 import time
 from collections.abc import Iterator, Mapping
+from itertools import chain
 from pathlib import Path
 from typing import Any, cast
 
@@ -101,8 +102,7 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     """Natural frequencies (and a stiffness entry) at every pose of a grid.
 
     Args:
-        robot: from :func:`pinflex.load`, or what to load (a directory or bundled name;
-            then worker processes load it themselves).
+        robot: from :func:`pinflex.load`, or what to load (a directory or bundled name).
         grid: {actuated joint: (count,) values [m or rad]}; the poses are the Cartesian
             product (last axis fastest).
         platform: instead of ``grid``: {axis: values} with axes among x, y, z [m], roll,
@@ -144,9 +144,7 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
 
     """
     t0 = time.monotonic()
-    load_args: tuple[str, str | None, str | None] | None = None
     if not isinstance(robot, Robot):
-        load_args = (str(robot), None, None)
         robot = load(robot)
     n = int(n)
     if n < 1:
@@ -227,7 +225,7 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
 
     todo = [int(i) for i in np.flatnonzero(~arrays.done.ravel())]
     job = Job(
-        key=str(header["hash"]), robot=robot if load_args is None else load_args, kind=kind,
+        key=str(header["hash"]), robot=robot, kind=kind,
         axes=names, values=tuple(tuple(float(x) for x in v) for v in values), frame=frame,
         base=tuple(sorted(base.items())), n=n, formulation=opts.formulation,
         options=opts, stiffness_frame=stiffness_frame,
@@ -250,14 +248,13 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
                     own_client = True
                 else:
                     client = scheduler
-                # Dask workers may be other machines: send the robot itself, not its path
-                outcomes = _run_dask(dataclasses.replace(job, robot=robot), todo, client, chunk)
+                primed, rest = _primed(job, todo), todo[1:]
+                outcomes = chain(primed, _run_dask(job, rest, client, chunk) if rest else ())
             elif processes > 1:
-                outcomes = _run_pool(job, todo, processes, chunk)
+                primed, rest = _primed(job, todo), todo[1:]  # before the workers are forked
+                outcomes = chain(primed, _run_pool(job, rest, processes, chunk) if rest else ())
             else:
-                # the in-process evaluator reuses the loaded robot
-                outcomes = _run_inprocess(job, todo,
-                                          Evaluator(dataclasses.replace(job, robot=robot)))
+                outcomes = _run_inprocess(job, todo, Evaluator(job))
             for o in outcomes:
                 _put(arrays, tracker, o)
                 computed += 1
@@ -296,6 +293,18 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
                                f"grid (at {where}: {first[1]})")
         raise PinflexError(f"no pose of the grid could be analysed (at {where}: {first[1]})")
     return res
+
+
+def _primed(job: Job, todo: list[int]) -> list[Outcome]:
+    """The first pose of ``todo`` analysed in this process, before the workers start.
+
+    What the robot builds once and keeps in its cache (the sections cut from its meshes,
+    the reduction's sizing, the assembly plans) is then built here, its warnings said once,
+    and the workers get it with the robot (inherited when forked, pickled when spawned or
+    sent to Dask) instead of each building it again and repeating the warnings. The cache
+    is keyed by value: a worker's answers are the same either way (tests/test_maps.py).
+    """
+    return list(_run_inprocess(job, todo[:1], Evaluator(job)))
 
 
 def _put(arrays: MapArrays, tracker: ModeTracker | None, o: Outcome) -> None:
