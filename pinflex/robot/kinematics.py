@@ -44,15 +44,21 @@ def scratch_data(robot: Robot) -> pin.Data:
 
 
 def neutral_data(robot: Robot) -> pin.Data:
-    """A new Pinocchio data at the robot's neutral configuration, its frames placed.
+    """The Robot's Pinocchio data at its neutral configuration, frames placed (this thread's).
 
     Where what is found once per Robot from the geometry (the compound joints, the links'
     beams in their own frames) is found: always at the same configuration, so that a
     pose's answer is the same bits whatever pose was analysed first. The neutral
     configuration need not close the loops: what is found there are placements on one
     body, the same at every configuration (:func:`pinflex.robot.plan.plan`,
-    :mod:`pinflex.robot.structure`).
+    :mod:`pinflex.robot.structure`). Made on first use and kept, as :func:`scratch_data`;
+    its readers only place frames, which leaves it at the neutral configuration.
     """
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
-    return data
+    key = ("neutral data", threading.get_ident())
+    holder = cast("_Scratch | None", robot.cache.get(key))
+    if holder is None:
+        holder = robot.cache[key] = _Scratch()
+    if holder.data is None:
+        holder.data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, holder.data, pin.neutral(robot.model))
+    return holder.data
