@@ -1,4 +1,5 @@
-"""One Pinocchio ``Data`` per Robot and thread, reused pose after pose.
+"""One Pinocchio ``Data`` per Robot and thread, reused pose after pose (and one kept at the
+neutral configuration, :func:`neutral_data`).
 
 ``model.createData()`` costs more than the kinematics of a pose (58 us against 2 us for
 the 6-UPS), so the per-pose path (:mod:`pinflex.robot.pose`,
@@ -32,12 +33,18 @@ class _Scratch:
         self.data = None
 
 
-def scratch_data(robot: Robot) -> pin.Data:
-    """The Robot's Pinocchio data for this thread (created on first use)."""
-    key = ("pinocchio data", threading.get_ident())
+def _holder(robot: Robot, what: str) -> _Scratch:
+    """The holder of one of the Robot's kept Data for this thread (made on first use)."""
+    key = (what, threading.get_ident())
     holder = cast("_Scratch | None", robot.cache.get(key))
     if holder is None:
         holder = robot.cache[key] = _Scratch()
+    return holder
+
+
+def scratch_data(robot: Robot) -> pin.Data:
+    """The Robot's Pinocchio data for this thread (created on first use)."""
+    holder = _holder(robot, "pinocchio data")
     if holder.data is None:
         holder.data = robot.model.createData()
     return holder.data
@@ -54,11 +61,9 @@ def neutral_data(robot: Robot) -> pin.Data:
     :mod:`pinflex.robot.structure`). Made on first use and kept, as :func:`scratch_data`;
     its readers only place frames, which leaves it at the neutral configuration.
     """
-    key = ("neutral data", threading.get_ident())
-    holder = cast("_Scratch | None", robot.cache.get(key))
-    if holder is None:
-        holder = robot.cache[key] = _Scratch()
+    holder = _holder(robot, "neutral data")
     if holder.data is None:
-        holder.data = robot.model.createData()
-        pin.framesForwardKinematics(robot.model, holder.data, pin.neutral(robot.model))
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+        holder.data = data
     return holder.data
