@@ -431,13 +431,17 @@ def main() -> None:
             for p in ps:
                 an.modes(p)
 
-        t_pf, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
+        # each ratio from the best times of its own rounds, taken in turn: pinflex's best
+        # of other rounds (here, those beside OpenSees' same mesh) may come from a faster
+        # spell of the host (once 92.5x against 38-52x round by round, 2026-12-25)
+        t_same, t_os = paired(sweep, lambda el=el, f=opensees: f(el), args.repeat)
         r_pf, r_eq = rounds_in_turn(sweep, lambda el=el_eq, f=opensees: f(el), args.repeat)
-        t_pf, t_eq = min(t_pf, min(r_pf)) / len(ps), min(r_eq)
+        t_pf, t_eq, t_same = min(r_pf) / len(ps), min(r_eq), t_same / len(ps)
         print(f"  repeated poses: pinflex {t_pf * 1e3:7.2f} ms/pose; OpenSees at equal accuracy "
               f"({el_eq} elements) {t_eq * 1e3:7.2f} ms/pose -> {t_eq / t_pf:5.3g}x"
               + target(name, "repeated", t_eq / t_pf)
-              + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_pf:.3g}x; "
+              + f"; OpenSees on the same mesh {t_os * 1e3:.2f} ms/pose -> {t_os / t_same:.3g}x "
+              f"(pinflex {t_same * 1e3:.2f} ms/pose in those rounds); "
               + per_round(r_pf, r_eq, len(ps)) + " at equal accuracy")
         # the same poses given at once, as a user with a list of poses can give them
         # (Analyzer.modes_many: each pose's answer is the one above, bit for bit)
@@ -491,11 +495,13 @@ def main() -> None:
             del os.environ["PINFLEX_CACHE_DIR"]
         else:
             os.environ["PINFLEX_CACHE_DIR"] = saved
+        # the ratio from its own rounds, as the repeated poses' (OpenSees' best of the other
+        # rounds kept for the map's line below)
         t_eq = min(t_eq, t_eq1)
         print(f"  one-off in this process (load + modes; imports done; the URDF read, no "
               f"cache): pinflex {t_one * 1e3:7.2f} ms; OpenSees at equal accuracy "
-              f"{t_eq * 1e3:7.2f} ms -> {t_eq / t_one:5.3g}x" + target(name, "one-off",
-                                                                     t_eq / t_one)
+              f"{t_eq1 * 1e3:7.2f} ms -> {t_eq1 / t_one:5.3g}x" + target(name, "one-off",
+                                                                       t_eq1 / t_one)
               + f"; OpenSees on the same mesh -> {t_os / t_one:.3g}x; with the URDF facts "
               f"cached {t_cached * 1e3:.2f} ms; " + per_round(r_one, r_eq1))
         print(new_process(pkg, call.format(n=N, el=el), args.repeat,

@@ -64,6 +64,10 @@ def test_bench_speed_runs_and_its_accuracy_holds() -> None:
                           r"closure \(together\) [0-9.]+, .*; total [0-9.]+", out)) == 2
     assert len(re.findall(r"analysed 32 at a time \(Analyzer.modes_many: assembled together\) "
                           r"[0-9.]+ ms a pose, one by one \(Analyzer.modes\) [0-9.]+ ms", out)) == 2
+    # the repeated poses' two ratios, each from its own rounds (pinflex's best beside
+    # OpenSees' same mesh is printed with it, not used for the ratio at equal accuracy)
+    assert len(re.findall(r"OpenSees on the same mesh [0-9.]+ ms/pose -> [0-9.e+]+x \(pinflex "
+                          r"[0-9.]+ ms/pose in those rounds\)", out)) == 2
     # each round's ratio beside the best times' (repeated poses and one-off, each robot),
     # the pipeline's order against stage by stage, and the host read again at the end
     assert len(re.findall(r"per round \(in turn\): median [0-9.e+]+x, [0-9.e+]+-[0-9.e+]+x",
