@@ -1,5 +1,4 @@
-"""One Pinocchio ``Data`` per Robot and thread, reused pose after pose (and one kept at the
-neutral configuration, :func:`neutral_data`).
+"""One Pinocchio ``Data`` per Robot and thread, reused pose after pose, and one at neutral.
 
 ``model.createData()`` costs more than the kinematics of a pose (58 us against 2 us for
 the 6-UPS), so the per-pose path (:mod:`pinflex.robot.pose`,
@@ -7,7 +6,9 @@ the 6-UPS), so the per-pose path (:mod:`pinflex.robot.pose`,
 not a result: every reader first recomputes what it reads (forward kinematics, frame
 placements, joint Jacobians) and copies what it keeps, so nothing depends on what ran
 before. Keyed by the thread, so that threads sharing a Robot never share a Data; a
-pickled Robot carries none (it is made again on first use).
+pickled Robot carries none (it is made again on first use). The other, at the robot's
+neutral configuration, is where what a Robot finds once from its geometry is found
+(:func:`neutral_data`).
 """
 
 from __future__ import annotations
