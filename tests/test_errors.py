@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import pinflex
@@ -152,6 +153,28 @@ def test_zero_length_beam(prrr: Path) -> None:
          "ends = [\"knee_1\", \"knee_1\"]")
     proc = run_cli("modes", str(prrr))
     assert_one_line_error(proc, "links.distal_1", "zero-length")
+
+
+def test_beam_end_on_another_body(prrr: Path) -> None:
+    """An end frame past a joint of the link (platform_B2: on the platform, 0.71 m beyond
+    the wrist_1 revolute at distal_1's end) has no fixed place on distal_1; the beam would
+    run to where it was at one configuration only. Before, such a model was analysed."""
+    edit(prrr / "flex.toml", "[links.distal_1]\nsection = { shape = \"circle\", radius = 0.03 }",
+         "[links.distal_1]\nsection = { shape = \"circle\", radius = 0.03 }\n"
+         "ends = [\"knee_1\", \"platform_B2\"]")
+    proc = run_cli("modes", str(prrr))
+    assert_one_line_error(proc, "links.distal_1.ends", "platform_B2", "does not move with link")
+
+
+def test_beam_ends_on_the_link_are_accepted(prrr: Path) -> None:
+    # knee_1 (its parent joint) and wrist_1 (the revolute at its far end: its origin is
+    # fixed on distal_1): the beam the attachments give, the same frequencies to rounding
+    before = pinflex.modes(pinflex.load(prrr), n=3).frequencies_hz
+    edit(prrr / "flex.toml", "[links.distal_1]\nsection = { shape = \"circle\", radius = 0.03 }",
+         "[links.distal_1]\nsection = { shape = \"circle\", radius = 0.03 }\n"
+         "ends = [\"knee_1\", \"wrist_1\"]")
+    after = pinflex.modes(pinflex.load(prrr), n=3).frequencies_hz
+    np.testing.assert_allclose(after, before, rtol=1e-12)
 
 
 def test_nothing_elastic(prrr: Path) -> None:

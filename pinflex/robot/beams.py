@@ -45,36 +45,83 @@ def beam_key(ln: str, opts: Options) -> tuple[object, ...]:
     return ("beam", ln, opts.beam, opts.elements, opts.lumped, opts.reduce_key)
 
 
-def local_beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
+def local_beam(robot: Robot, ln: str, fid: int, atts: list[tuple[str, FloatArray]],
                data: pin.Data, opts: Options, scale: float) -> Beam:
     """The beam of link ``ln`` in its own frame (built, then kept in ``robot.cache``).
 
     Args:
         robot: the robot.
         ln: the flexible link.
-        M: the link frame's placement at the pose of ``data``.
+        fid: its frame's index.
         atts: (label, (3,) world point [m]) of every attachment on the link at that pose.
-        data: Pinocchio data at the pose (frame placements updated).
+        data: Pinocchio data at a configuration (frame placements updated).
         opts: the options.
-        scale: the robot's size at the pose [m].
+        scale: the robot's size at that configuration [m].
+
+    Raises:
+        ConfigError: ``ends`` frames that do not move with the link (:func:`check_ends`).
     """
     key = beam_key(ln, opts)
     local = cast("Beam | None", robot.cache.get(key))
     if local is None:
         ident = pin.SE3.Identity()
+        M = pin.updateFramePlacement(robot.model, data, fid)
         R, t = M.rotation, M.translation
         atts_local = [(n, R.T @ (p - t)) for n, p in atts]
         ends_local = None
         spec = robot.flex.links[ln]
         if spec.ends is not None:
-            ends_local = [R.T @ (data.oMf[robot.frame_id(e, "ends")].translation - t)
-                          for e in spec.ends]
+            ends_local = check_ends(robot, ln, fid, data, scale)
         local = _beam(robot, ln, ident, atts_local, data, opts, scale, ends_local)
         if local.kind == "elements":  # its matrices in its own axes, built once
             Kl, Ml = local_link_matrices(local, robot.cache)
             local = replace(local, local_K=Kl, local_M=Ml)
         robot.cache[key] = local
     return local
+
+
+ENDS_TEST_MOTION = 0.1
+"""What every joint moves [rad or m] for :func:`check_ends`'s second configuration."""
+
+
+def check_ends(robot: Robot, ln: str, fid: int, data: pin.Data, scale: float
+               ) -> list[FloatArray]:
+    """The ``ends`` frames of link ``ln`` in its frame [m]; refused if they do not move with it.
+
+    A link's beam is built once in its frame and moved with the frame. An end frame on
+    another body (beyond a joint of the link, or a joint frame past a sliding joint) has
+    no fixed place in it: the beam would run to where that frame was at one configuration
+    only, a wrong model at every other. So each end's place in the link's frame at
+    ``data``'s configuration is compared with its place at another one, every joint moved
+    by :data:`ENDS_TEST_MOTION`.
+
+    Args:
+        robot: the robot.
+        ln: the flexible link (flex.toml gives it ``ends``).
+        fid: the link's frame index.
+        data: Pinocchio data at a configuration (frames placed).
+        scale: the robot's size [m]: places closer than 1e-9 of it are one.
+
+    Raises:
+        ConfigError: an end frame unknown, or moving in the link's frame, naming it.
+    """
+    model = robot.model
+    where = f"{robot.flex.source}: links.{ln}.ends"
+    ends = cast("tuple[str, str]", robot.flex.links[ln].ends)
+    moved = model.createData()
+    pin.framesForwardKinematics(model, moved, pin.integrate(
+        model, pin.neutral(model), np.full(model.nv, ENDS_TEST_MOTION)))
+    out = []
+    for e in ends:
+        f = robot.frame_id(e, where)
+        here, there = (d.oMf[fid].actInv(d.oMf[f]).translation for d in (data, moved))
+        if float(np.linalg.norm(here - there)) > 1e-9 * scale:
+            raise ConfigError(
+                f"{where}: frame {e!r} does not move with link {ln!r} (it is on link "
+                f"{robot.frame_link.get(e, '?')!r}, past a joint of {ln!r}): give two "
+                f"frames fixed on the link")
+        out.append(np.array(here))
+    return out
 
 
 @dataclass(frozen=True)

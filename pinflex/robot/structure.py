@@ -184,7 +184,6 @@ def _local_beams(robot: Robot, p: Plan, opts: Options) -> list[Beam]:
                 at = (data, _points(robot, data, p), joint_points(robot, data)[2])
             data, P, scale = at
             atts = [(label, P[r].copy()) for label, r in p.attachments[ln]]
-            M = pin.updateFramePlacement(robot.model, data, fid)
-            local = local_beam(robot, ln, M, atts, data, opts, scale)
+            local = local_beam(robot, ln, fid, atts, data, opts, scale)
         out.append(local)
     return out
