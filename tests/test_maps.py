@@ -222,13 +222,15 @@ def test_resume_after_interruption(robot: pinflex.Robot, full: maps.MapResult, t
     res = maps.map(robot, grid=GRID, n=4, out=out)
     assert c.flats == list(range(5, 12))  # only the missing poses
     assert res.computed == 7
-    np.testing.assert_allclose(res.frequencies_hz, full.frequencies_hz, rtol=1e-12)
-    np.testing.assert_allclose(res.tracked_hz, full.tracked_hz, rtol=1e-12)
+    # the same bits as the map made at once: the poses computed before the interruption are
+    # read back exactly (CSV and npz), and the others computed as they were
+    np.testing.assert_array_equal(res.frequencies_hz, full.frequencies_hz)
+    np.testing.assert_array_equal(res.tracked_hz, full.tracked_hz)
     np.testing.assert_array_equal(res.mechanisms, full.mechanisms)
     c = Counter(monkeypatch)
     again = maps.map(robot, grid=GRID, n=4, out=out)  # complete: nothing to compute
     assert c.flats == [] and again.computed == 0
-    np.testing.assert_allclose(again.tracked_hz, full.tracked_hz, rtol=1e-12)
+    np.testing.assert_array_equal(again.tracked_hz, full.tracked_hz)
 
 
 def test_resume_from_partial_csv(robot: pinflex.Robot, full: maps.MapResult, tmp_path: Path,
