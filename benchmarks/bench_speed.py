@@ -502,7 +502,8 @@ def main() -> None:
               f"cache): pinflex {t_one * 1e3:7.2f} ms; OpenSees at equal accuracy "
               f"{t_eq1 * 1e3:7.2f} ms -> {t_eq1 / t_one:5.3g}x" + target(name, "one-off",
                                                                        t_eq1 / t_one)
-              + f"; OpenSees on the same mesh -> {t_os / t_one:.3g}x; with the URDF facts "
+              + f"; OpenSees on the same mesh (its time beside the repeated poses) -> "
+              f"{t_os / t_one:.3g}x; with the URDF facts "
               f"cached {t_cached * 1e3:.2f} ms; " + per_round(r_one, r_eq1))
         print(new_process(pkg, call.format(n=N, el=el), args.repeat,
                           call.format(n=N, el=el_eq)))
