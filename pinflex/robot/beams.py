@@ -72,7 +72,7 @@ def local_beam(robot: Robot, ln: str, fid: int, atts: list[tuple[str, FloatArray
         spec = robot.flex.links[ln]
         if spec.ends is not None:
             ends_local = check_ends(robot, ln, fid, data, scale)
-        local = _beam(robot, ln, ident, atts_local, data, opts, scale, ends_local)
+        local = _beam(robot, ln, ident, atts_local, opts, scale, ends_local)
         if local.kind == "elements":  # its matrices in its own axes, built once
             Kl, Ml = local_link_matrices(local, robot.cache)
             local = replace(local, local_K=Kl, local_M=Ml)
@@ -186,18 +186,14 @@ def placed(local: LocalBeams, R: FloatArray, t: FloatArray) -> list[Beam]:
 
 
 def _beam(robot: Robot, ln: str, M: pin.SE3, atts: list[tuple[str, FloatArray]],
-          data: pin.Data, opts: Options, scale: float,
-          ends_given: list[FloatArray] | None = None) -> Beam:
+          opts: Options, scale: float, ends_given: list[FloatArray] | None = None) -> Beam:
+    """The beam of link ``ln`` (``ends_given``: its flex.toml ``ends``, :func:`check_ends`)."""
     fx = robot.flex
     spec = fx.links[ln]
     where = f"{fx.source}: links.{ln}"
     tol = 1e-9 * scale
-    if spec.ends is not None:
-        if ends_given is not None:
-            ends = [np.asarray(e, dtype=float) for e in ends_given]
-        else:
-            ends = [data.oMf[robot.frame_id(e, f"{where}.ends")].translation.copy()
-                    for e in spec.ends]
+    if ends_given is not None:
+        ends = [np.asarray(e, dtype=float) for e in ends_given]
     else:
         distinct: list[tuple[str, FloatArray]] = []
         for name, p in atts:
