@@ -88,10 +88,12 @@ def check_ends(robot: Robot, ln: str, fid: int, data: pin.Data, scale: float
                ) -> list[FloatArray]:
     """The ``ends`` frames of link ``ln`` in its frame [m]; refused if they do not move with it.
 
-    A link's beam is built once in its frame and moved with the frame. An end frame on
-    another body (beyond a joint of the link, or a joint frame past a sliding joint) has
-    no fixed place in it: the beam would run to where that frame was at one configuration
-    only, a wrong model at every other. So each end's place in the link's frame at
+    A link's beam is built once in its frame and moved with the frame. An end frame whose
+    origin moves in that frame (on another body away from the joint between them, or past
+    a sliding joint) has no fixed place in it: the beam would run to where that frame was
+    at one configuration only, a wrong model at every other. A frame on another body at
+    the centre of a revolute or spherical joint of the link is fixed in it (the Gepetto
+    Delta's ``closedloop2_A``, on ``sphere_4``). So each end's place in the link's frame at
     ``data``'s configuration is compared with its place at another one, every joint moved
     by :data:`ENDS_TEST_MOTION`.
 
