@@ -77,9 +77,12 @@ def test_examples_point_at_files_as_they_are():
 def test_cuts_of_one_shape_are_solved_once(monkeypatch, tmp_path):
     """With 20 elements per link the Delta's bars are cut at 80 stations: cuts of the same
     shape, each crossing other triangles of the STL (and off the beam axis), are one
-    sectionproperties solve. Reference: the same model solved cut by cut (84816b6, every
-    cut whose vertices differed solved again: 11.9 s here, now 1.5 s), whose frequencies
-    these match within 1e-10 (measured; the 5-bar's within 7.5e-7)."""
+    sectionproperties solve. Reference: the same model solved cut by cut (every cut whose
+    exact key differs solved again, 17 solves), whose frequencies these equal bit for bit
+    since each cut is solved centred on its centroid (measured, 2026-12-25). Before, the
+    cuts were solved where they lay, and cut by cut (84816b6: 11.9 s here, now 1.5 s)
+    matched within 1e-10 (the 5-bar's within 7.5e-7); mode 2 was then 1303.0250663 Hz,
+    1.5e-8 from now: the section mesh's own accuracy."""
     from pinflex.io import mesh_sections as ms
 
     monkeypatch.setenv("PINFLEX_CACHE_DIR", str(tmp_path / "cache"))  # counts its own solves
@@ -90,7 +93,7 @@ def test_cuts_of_one_shape_are_solved_once(monkeypatch, tmp_path):
                          / "flex.toml")
     f = pinflex.modes(robot, n=6, elements=20).frequencies_hz[:4]
     assert len(solves) == 2  # rod2's cut differs from the other three bars'
-    np.testing.assert_allclose(f, [1154.442389, 1303.0250663, 2045.2153006, 2525.8302423],
+    np.testing.assert_allclose(f, [1154.442389, 1303.0250464, 2045.2153013, 2525.8302436],
                                rtol=1e-8)
 
 

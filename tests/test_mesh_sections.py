@@ -331,3 +331,30 @@ def test_no_sections_are_kept_with_the_cache_off(tmp_path, monkeypatch):
     pinflex.modes(pinflex.load(mesh_dir), n=2)
     assert len(cuts) == 2 * made > 0
     assert not (tmp_path / "home").exists() and not (tmp_path / "xdg").exists()
+
+
+def test_one_shape_cut_at_other_places_is_one_section():
+    """A 10 x 2.5 mm bar's cut (with points along its edges, as a mesh cut has) at four
+    places in its plane, each solved alone (an empty cache): the same bits. Before, each
+    place gave another mesh of the cut, and the torsion constant spread by 4.7e-6 and kz by
+    2.0e-6 (measured, 2026-12-25): which cut of a shape was solved first, or kept from an
+    earlier run, set the link's section."""
+    from shapely.geometry import Polygon
+
+    def bar(x0: float, y0: float) -> Polygon:
+        xs, ys = np.linspace(0.0, 0.010, 7), np.linspace(0.0, 0.0025, 3)
+        pts = ([(x, 0.0) for x in xs] + [(0.010, y) for y in ys[1:]]
+               + [(x, 0.0025) for x in xs[::-1][1:]] + [(0.0, y) for y in ys[::-1][1:-1]])
+        return Polygon([(x + x0, y + y0) for x, y in pts])
+
+    places = [(0.0, 0.0), (0.0123456789, -0.0031415926), (-0.02, 0.0005), (1e-3 / 3, 2e-3 / 7)]
+    got = [ms._properties([bar(*p)], 0.33, {}) for p in places]
+    for k in ("A", "Iy", "Iz", "Iyz", "J", "ky", "kz"):
+        assert len({g[k] for g in got}) == 1, k
+    for g, (x0, y0) in zip(got, places, strict=True):  # each at its own centroid
+        assert g["cy"] == pytest.approx(x0 + 0.005, abs=1e-12)
+        assert g["cz"] == pytest.approx(y0 + 0.00125, abs=1e-12)
+    # Roark's J of a 4:1 rectangle, b h^3 (1/3 - 0.21 (h/b)(1 - (h/b)^4 / 12)): within 0.1 %
+    b, h = 0.010, 0.0025
+    J = b * h**3 * (1 / 3 - 0.21 * (h / b) * (1 - (h / b) ** 4 / 12))
+    assert got[0]["J"] == pytest.approx(J, rel=1e-3)

@@ -158,7 +158,7 @@ def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dic
         same = next((found for other, found in similar
                      if np.all(np.abs(other - shape) <= SAME_SHAPE)), None)
         if same is None:
-            out = _solve(scaled, nu)
+            out = {**_solve(_centred(scaled, cy, cz), nu), "cy": cy, "cz": cz}
             similar.append((shape, {k: v for k, v in out.items() if k not in ("cy", "cz")}))
         else:  # another cut's shape, at this cut's place
             out = {**same, "cy": cy, "cz": cz}
@@ -166,6 +166,26 @@ def _properties(polys: list[Any], nu: float, cache: dict[object, object]) -> dic
     for k, p in (("A", 2), ("Iy", 4), ("Iz", 4), ("Iyz", 4), ("J", 4), ("cy", 1), ("cz", 1)):
         out[k] *= c**p
     return out
+
+
+CENTRED_GRID = 1e-9
+"""Grid a cut scaled to unit area is snapped to once centred, before it is solved."""
+
+
+def _centred(scaled: list[Any], cy: float, cz: float) -> list[Any]:
+    """A cut (scaled to unit area) moved to its centroid, snapped and normalised.
+
+    What sectionproperties is given: a section's properties do not depend on where the
+    cut lies, but its mesh of the cut does, at the solve's own accuracy (the torsion
+    constant of one bar of the Gepetto Delta differed by 1.7e-5 between two solves of
+    cuts of one shape at two places). Moved to its centroid, snapped to
+    :data:`CENTRED_GRID` and in shapely's normal form, the cuts of one shape are one
+    input, whichever is solved first and whatever was kept from earlier runs.
+    """
+    import shapely
+
+    return [shapely.set_precision(shapely.affinity.translate(p, -cy, -cz),
+                                  CENTRED_GRID).normalize() for p in scaled]
 
 
 def _shape(scaled: list[Any]) -> tuple[FloatArray, tuple[float, float]]:
