@@ -176,9 +176,10 @@ def _centred(scaled: list[Any], cy: float, cz: float) -> list[Any]:
     """A cut (scaled to unit area) moved to its centroid, snapped and normalised.
 
     What sectionproperties is given: a section's properties do not depend on where the
-    cut lies, but its mesh of the cut does, at the solve's own accuracy (the torsion
-    constant of one bar of the Gepetto Delta differed by 1.7e-5 between two solves of
-    cuts of one shape at two places). Moved to its centroid, snapped to
+    cut lies, but its mesh of the cut does, at the solve's own accuracy (one bar's cut at
+    four places: J spread by 4.7e-6, tests/test_mesh_sections.py; a Gepetto Delta bar's J
+    differed by 1.7e-5 between two runs, one of them with sections kept on disk by an
+    earlier run). Moved to its centroid, snapped to
     :data:`CENTRED_GRID` and in shapely's normal form, the cuts of one shape are one
     input, whichever is solved first and whatever was kept from earlier runs.
     """
