@@ -59,7 +59,8 @@ def neutral_data(robot: Robot) -> pin.Data:
     pose's answer is the same bits whatever pose was analysed first. The neutral
     configuration need not close the loops: what is found there are placements on one
     body, the same at every configuration (:func:`pinflex.robot.plan.plan`,
-    :mod:`pinflex.robot.structure`). Made on first use and kept, as :func:`scratch_data`;
+    :mod:`pinflex.robot.structure`); the closure Newton's size of the robot is read there
+    too (:mod:`pinflex.robot.pose`). Made on first use and kept, as :func:`scratch_data`;
     its readers only place frames, which leaves it at the neutral configuration.
     """
     holder = _holder(robot, "neutral data")

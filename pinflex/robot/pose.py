@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
 from pinflex.robot.closure import closure_gaps, loops
-from pinflex.robot.kinematics import scratch_data
+from pinflex.robot.kinematics import neutral_data, scratch_data
 from pinflex.robot.limits import warn_outside_limits
 from pinflex.robot.newton import Problem, newton_many
 from pinflex.robot.robot import Robot
@@ -298,7 +298,7 @@ def solve_poses(
         groups.setdefault(kind, []).append((i, name, vals, q, target))
         held_of[kind] = held
     data = scratch_data(robot)
-    scale = _scale(robot, data)
+    scale = _scale(robot)
     for kind, members in groups.items():
         targets = None if kind is None else [cast("Target", m[4]) for m in members]
         Q, R, failed = newton_many(
@@ -411,13 +411,11 @@ def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatA
     return np.array(w)
 
 
-def _scale(robot: Robot, data: pin.Data) -> float:
+def _scale(robot: Robot) -> float:
     """The robot's size [m] (>= 1 mm): the extent of its frames at the URDF zero pose."""
     scale = cast("float | None", robot.cache.get("size"))
     if scale is None:
-        model = robot.model
-        pin.framesForwardKinematics(model, data, pin.neutral(model))
-        pts = np.array([f.translation for f in data.oMf])
+        pts = np.array([f.translation for f in neutral_data(robot).oMf])
         scale = max(float(np.linalg.norm(pts.max(0) - pts.min(0))), 1e-3)
         robot.cache["size"] = scale
     return scale
@@ -441,7 +439,7 @@ def pose_at(robot: Robot, q: FloatArray, name: str = "q") -> Pose:
         raise ConfigError(f"q: expected {model.nq} finite joint coordinates (model.nq) for "
                           f"{robot.name}, got shape {np.shape(q)}")
     data = scratch_data(robot)
-    scale = _scale(robot, data)
+    scale = _scale(robot)
     _, _, gaps = residual(robot, data, qa, with_jac=False)
     worst = max(gaps, key=lambda g: max(g[1], g[2]), default=("", 0.0, 0.0))
     gap = max(worst[1], worst[2])
