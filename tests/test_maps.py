@@ -171,6 +171,29 @@ def test_options_mapping_keeps_its_formulation(robot: pinflex.Robot) -> None:
     assert np.all(by_options.error_estimate == 0)
 
 
+
+def test_option_shortcuts_as_in_modes(robot: pinflex.Robot) -> None:
+    """pinflex.map takes the option keywords pinflex.modes takes (the spec's "options
+    shared by every entry point": ``reduce=False`` and the others); before, it raised a
+    TypeError on ``reduce=False``. Reference: the same map with those fields in
+    ``options`` (the same bits), and pinflex.modes at one of its poses."""
+    grid = {"mot1": [0.0, 0.1]}
+    fields = {"elements": 6, "reduce": False, "lumped": True, "beam": "timoshenko",
+              "stiffness": {"mot2": 1e6}}
+    by_keywords = maps.map(robot, grid=grid, n=4, track=False, **fields)
+    by_options = maps.map(robot, grid=grid, n=4, track=False, options=fields)
+    assert by_keywords.options == by_options.options
+    np.testing.assert_array_equal(by_keywords.frequencies_hz, by_options.frequencies_hz)
+    ref = pinflex.modes(robot, pose={"mot1": 0.1}, n=4, **fields)
+    np.testing.assert_array_equal(by_keywords.frequencies_hz[1], ref.frequencies_hz)
+    assert np.all(by_keywords.error_estimate == 0)  # the full mesh states 0
+    # a shortcut goes on top of options, as in pinflex.modes
+    loose = maps.map(robot, grid=grid, n=4, track=False, options={"tolerance": 1e-6},
+                     tolerance=1e-3)
+    assert loose.options.tolerance == 1e-3
+    with pytest.raises(pinflex.PinflexError, match="reduce"):
+        maps.map(robot, grid=grid, n=4, reduce=-1)
+
 def test_pose_by_name_or_dict_for_other_joints(robot: pinflex.Robot) -> None:
     a = maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=3, pose="home")
     b = maps.map(robot, grid={"mot1": [0.0, 0.1]}, n=3, pose={"mot2": 0.15})

@@ -50,7 +50,7 @@ from pinflex.maps.result import MapResult, options_record
 from pinflex.maps.run import _close_client, _run_dask, _run_inprocess, _run_pool, dask_client
 from pinflex.maps.store import _Store, open_store
 from pinflex.maps.tracking import ModeTracker
-from pinflex.options import Options, make_options
+from pinflex.options import JointStiffness, Options, make_options
 from pinflex.robot.pose import pose_values
 from pinflex.robot.robot import Robot, load
 
@@ -98,6 +98,13 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     scheduler: str | Any | None = None,
     progress: bool = False,
     chunk_size: int | None = None,
+    *,
+    beam: str | None = None,
+    elements: int | None = None,
+    lumped: bool | None = None,
+    stiffness: Mapping[str, JointStiffness] | None = None,
+    reduce: int | bool | str | None = None,
+    tolerance: float | None = None,
 ) -> MapResult:
     """Natural frequencies (and a stiffness entry) at every pose of a grid.
 
@@ -128,6 +135,9 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
             tqdm's widget in a notebook; in a log, a line every 10 s (see
             :mod:`pinflex.maps.progress`).
         chunk_size: poses per task for processes or Dask (default: automatic).
+        beam, elements, lumped, stiffness, reduce, tolerance: shortcuts for the fields of
+            ``options``, applied on top of it, as in :func:`pinflex.modes` (for example
+            ``reduce=False``: the full mesh as given at every pose).
 
     Returns:
         The :class:`MapResult`.
@@ -186,9 +196,11 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
     if total > MAX_POSES:
         raise ConfigError(f"the grid has {total:.3g} poses ({' x '.join(str(c) for c in shape)}): "
                           f"more than {MAX_POSES:.0e}; map it in parts")
-    # the mapping's fields, then the shortcut if given (a None shortcut is "not given": it
-    # does not undo the mapping's formulation)
-    opts = make_options(options, formulation=formulation)
+    # the mapping's fields, then the shortcuts given (a None shortcut is "not given": it
+    # does not undo the mapping's value)
+    opts = make_options(options, formulation=formulation, beam=beam, elements=elements,
+                        lumped=lumped, stiffness=stiffness, reduce=reduce,
+                        tolerance=tolerance)
 
     header: dict[str, Any] = {
         "robot": robot.name, "kind": kind, "frame": frame, "n": n,
