@@ -135,9 +135,14 @@ def map(  # noqa: A001 - pinflex.map, as in the issue
             tqdm's widget in a notebook; in a log, a line every 10 s (see
             :mod:`pinflex.maps.progress`).
         chunk_size: poses per task for processes or Dask (default: automatic).
-        beam, elements, lumped, stiffness, reduce, tolerance: shortcuts for the fields of
-            ``options``, applied on top of it, as in :func:`pinflex.modes` (for example
-            ``reduce=False``: the full mesh as given at every pose).
+        beam: element kind for every flexible link (a shortcut for ``options.beam``,
+            applied on top of it, as the shortcuts below, as in :func:`pinflex.modes`).
+        elements: elements per flexible link.
+        lumped: lumped beam mass instead of consistent.
+        stiffness: extra joint stiffness {joint: [N/m or N m/rad] or "locked"}.
+        reduce: ``"auto"``, ``False`` (the full mesh as given at every pose) or K.
+        tolerance: with ``reduce="auto"``, the bound on each mode's relative frequency
+            error against the full mesh.
 
     Returns:
         The :class:`MapResult`.
