@@ -145,3 +145,62 @@ def test_block_scaling_is_whole_matrix_scaling_bit_for_bit() -> None:
     checked = solve(K, M, 5, check_symmetric=True)  # symmetric: the same matrices, scaled whole
     assert np.array_equal(fast.omega2, checked.omega2)
     assert np.array_equal(fast.shapes, checked.shapes)
+
+
+def test_sturm_count_of_a_diagonal_pencil() -> None:
+    """The eigenvalues of diag(k) / diag(m) are k_i / m_i (closed form): the count below a
+    shift is how many of them lie below it; at an eigenvalue it cannot be read."""
+    from pinflex.core.solvers.sturm import count_below
+
+    K, M = _diag([4.0, 1.0, 9.0, 16.0, 2.5], [1.0, 1.0, 1.0, 2.0, 0.5])  # 4, 1, 9, 8, 5
+    assert [count_below(K, M, s) for s in (0.5, 1.5, 4.5, 6.0, 8.5, 10.0)] == [0, 1, 2, 3, 4, 5]
+    assert count_below(K, M, 9.0) is None  # K - 9 M is singular
+
+
+def test_sturm_check_solves_again_where_a_pair_was_missed(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """A solver that leaves out the third eigenvalue (as eigsh can, of a close pair) is
+    asked again for more pairs and its answer taken the second time; one that always
+    leaves it out is an error naming the count. Closed form: diagonal K, M = I."""
+    from pinflex.core.solvers.sturm import lowest_checked
+
+    k = np.arange(1.0, 41.0)
+    K, M = _diag(list(k), [1.0] * 40)
+    calls: list[tuple[int, int]] = []
+
+    def solver(drops: set[int]) -> object:
+        def lowest(pairs: int, attempt: int) -> tuple[np.ndarray, np.ndarray]:
+            calls.append((pairs, attempt))
+            keep = [i for i in range(40) if not (attempt in drops and i == 2)][:pairs]
+            return k[keep], np.eye(40)[:, keep]
+        return lowest
+
+    with caplog.at_level(logging.INFO, logger="pinflex.core.solvers.sturm"):
+        w, V = lowest_checked(solver({0}), K, M, 5, "test")
+    np.testing.assert_array_equal(w, [1.0, 2.0, 3.0, 4.0, 5.0])
+    assert V.shape == (40, 5) and calls == [(5, 0), (8, 1)]
+    assert "missed 1 eigenvalue(s)" in caplog.text
+    with pytest.raises(AnalysisError, match="misses 1 eigenvalue"):
+        lowest_checked(solver({0, 1, 2}), K, M, 5, "test")
+
+
+def test_sparse_full_mesh_keeps_both_modes_of_a_close_pair() -> None:
+    """The 2-PRRR meshed with 20 elements per link, full mesh (480 DOFs: the sparse path),
+    at a pose where its two legs' modes 134.673 and 134.817 Hz are close: eigsh's subspace
+    gave 134.817 Hz as the 4th mode and no 134.673 Hz at all (1.1e-3 off, the map's bound
+    check found it, 2026-12-25). Reference: LAPACK's dense eigh of the same assembled
+    matrices (its 3 zero-stiffness motions first), unscaled, whose own rounding on this
+    mesh is 7e-8 on mode 1: compared within 1e-6 (the pair is 1.1e-3 apart)."""
+    import scipy.linalg as sla
+
+    import pinflex
+    from pinflex.core.storage import dense
+
+    robot = pinflex.load("2prrr")
+    res = pinflex.modes(robot, {"mot1": 1 / 30, "mot2": -0.1}, n=4, elements=20, reduce=False)
+    a = res.assembly
+    assert sp.issparse(a.K) and a.mechanisms.shape[1] == 3
+    w = sla.eigh(dense(a.K), dense(a.M), eigvals_only=True, subset_by_index=[3, 7])
+    ref = np.sqrt(w) / (2 * np.pi)
+    np.testing.assert_allclose(res.frequencies_hz, ref[:4], rtol=1e-6)
+    assert res.frequencies_hz[3] == pytest.approx(134.6730, abs=1e-3)

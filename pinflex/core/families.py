@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from pinflex.core.chains import boundary_block
 from pinflex.core.reduction import symmetric_part
+from pinflex.core.solvers.sturm import lowest_checked
 from pinflex.core.storage import DENSE_MAX
 from pinflex.core.structure import Beam, LinkReduction, SpectrumTail, evolve
 from pinflex.errors import AnalysisError, ModelError
@@ -188,13 +189,21 @@ def _sparse_interior(K: Any, M: Any, b: NDArray[np.int64], i: NDArray[np.int64]
 def _lowest(Kii: Any, Mii: Any, lu: Any, k: int) -> tuple[FloatArray, FloatArray]:
     """The ``k`` lowest fixed-interface pairs of a large interior, ascending, M-normalised.
 
-    Shift-invert Lanczos about 0 with the LU of ``K_ii`` (from :func:`_sparse_interior`).
+    Shift-invert Lanczos about 0 with the LU of ``K_ii`` (from :func:`_sparse_interior`),
+    checked by a Sturm count (:mod:`pinflex.core.solvers.sturm`).
     """
-    v0 = np.random.default_rng(0).standard_normal(Kii.shape[0])  # the same digits each run
     inv = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
-    w2, phi = spla.eigsh(Kii, k=k, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
-    order = np.argsort(w2)
-    w2, phi = w2[order], phi[:, order]
+
+    def lowest(pairs: int, attempt: int) -> tuple[FloatArray, FloatArray]:
+        # seeded: the same digits each run (another seed for each solve again)
+        v0 = np.random.default_rng(attempt).standard_normal(Kii.shape[0])
+        w2, phi = spla.eigsh(Kii, k=pairs, M=Mii, sigma=0.0, OPinv=inv, v0=v0)
+        order = np.argsort(w2)
+        return w2[order], phi[:, order]
+
+    # checked by a Sturm count: a link's modes come in close pairs (its two bending
+    # planes), of which eigsh can leave one out
+    w2, phi = lowest_checked(lowest, Kii, Mii, k, "a link's fixed-interface modes")
     return w2, phi / np.sqrt(np.einsum("ij,ij->j", phi, Mii @ phi))[None, :]
 
 

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pinflex.core.chains import boundary_block
 from pinflex.core.elements import beam
+from pinflex.core.solvers.sturm import lowest_checked
 from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError, ModelError
 
@@ -140,16 +141,21 @@ def guyan(
 def _fixed_interface_modes(kii: Any, mii: Any, n_modes: int) -> tuple[FloatArray, FloatArray]:
     size = kii.shape[0]
     if scipy.sparse.issparse(kii) and size > DENSE_MAX and n_modes < size - 1:
-        w, v = scipy.sparse.linalg.eigsh(
-            scipy.sparse.csc_matrix(kii), k=n_modes, M=scipy.sparse.csc_matrix(mii), sigma=0.0,
-            which="LM",
-        )
-        # Rayleigh-Ritz on the converged vectors: sorts them and makes them exactly
-        # M-orthonormal even for repeated eigenvalues.
-        kr = symmetric_part(v.T @ (kii @ v))
-        mr = symmetric_part(v.T @ (mii @ v))
-        w, q = scipy.linalg.eigh(kr, mr)
-        return w, v @ q
+        kc, mc = scipy.sparse.csc_matrix(kii), scipy.sparse.csc_matrix(mii)
+
+        def lowest(pairs: int, attempt: int) -> tuple[FloatArray, FloatArray]:
+            v0 = np.random.default_rng(attempt).standard_normal(size)  # the same digits
+            w, v = scipy.sparse.linalg.eigsh(kc, k=pairs, M=mc, sigma=0.0, which="LM", v0=v0)
+            # Rayleigh-Ritz on the converged vectors: sorts them and makes them exactly
+            # M-orthonormal even for repeated eigenvalues.
+            kr = symmetric_part(v.T @ (kc @ v))
+            mr = symmetric_part(v.T @ (mc @ v))
+            w, q = scipy.linalg.eigh(kr, mr)
+            return w, v @ q
+
+        # checked by a Sturm count (a link's modes come in close pairs, of which eigsh can
+        # leave one out)
+        return lowest_checked(lowest, kc, mc, n_modes, "a link's fixed-interface modes")
     w, v = scipy.linalg.eigh(_dense(kii), _dense(mii), subset_by_index=[0, n_modes - 1])
     return w, v
 

@@ -21,6 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from pinflex.core.solvers.sturm import lowest_checked
 from pinflex.core.storage import DENSE_MAX
 from pinflex.errors import AnalysisError
 
@@ -124,9 +125,14 @@ def solve(
         log.warning("a part with no mass can move freely (%d mass-less mechanism(s)): "
                     "removed, and the %d-DOF model solved dense", massless.shape[1], N_dof)
         return solve(K, M, n, mechanisms, dense_max=N_dof, check_symmetric=check_symmetric)
-    w, V = _sparse(K, M, n + r, singular=bool(r))
-    if r:
-        w, V = _deflate(K, M, V, mech, n)
+
+    def lowest(pairs: int, attempt: int) -> tuple[FloatArray, FloatArray]:
+        w, V = _sparse(K, M, pairs + r, singular=bool(r), attempt=attempt)
+        return _deflate(K, M, V, mech, pairs) if r else (w, V)
+
+    # checked by a Sturm count: a subspace of eigsh can lack one of two close modes (the
+    # 2-PRRR meshed with 20 elements per link had 134.817 Hz for 134.673, 2026-12-25)
+    w, V = lowest_checked(lowest, K, M, n, f"the modes of the {N_dof}-DOF model", known=r)
     _check_definite(w)
     return Eigen(w, V, r)
 
@@ -532,7 +538,7 @@ def _scaled(A: Any, scale: FloatArray) -> sp.csc_matrix:
     return C
 
 
-def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
+def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True, attempt: int = 0
             ) -> tuple[FloatArray, FloatArray]:
     """The ``k`` lowest pairs by shift-invert Lanczos (ARPACK).
 
@@ -544,11 +550,11 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
     eigenvalues of a finely meshed link (5e9 against 8e4 rad^2/s^2, the five-bar with 1000
     elements per link): unshifted, that full mesh took 152 against 1443 ms, within 1.4e-5
     of the converged answer against 7.4e-5 (measured, 2026-12-24).
+
+    ``attempt``: the seed of the start vector (0 first; another for each solve again of
+    :func:`pinflex.core.solvers.sturm.lowest_checked`, which :func:`solve` checks these
+    pairs with).
     """
-    # A seeded random start (ARPACK's own is unseeded): the same model gives the same
-    # digits at every run (it differed by up to 2e-8 on a low mode); random, not a
-    # constant vector, which a symmetric robot's antisymmetric modes are orthogonal to.
-    v0 = np.random.default_rng(0).standard_normal(K.shape[0])
     # Scaled to a unit stiffness diagonal, D K D and D M D (the same pairs, shapes D x):
     # a fine mesh's rotations and translations then weigh alike in the factorisation.
     # Measured against the converged frequencies of the full meshes (largest error of 8
@@ -561,6 +567,12 @@ def _sparse(K: sp.spmatrix, M: sp.spmatrix, k: int, singular: bool = True
     scale = 1.0 / np.sqrt(np.where(dk > 0.0, dk, 1.0))
     Kc, Mc = _scaled(K, scale), _scaled(M, scale)
     s = _shift(Kc, Mc) if singular else 0.0
+
+    # A seeded random start (ARPACK's own is unseeded): the same model gives the same
+    # digits at every run (it differed by up to 2e-8 on a low mode); random, not a
+    # constant vector, which a symmetric robot's antisymmetric modes are orthogonal to.
+    # Another seed for each solve again (``attempt``: sturm.lowest_checked).
+    v0 = np.random.default_rng(attempt).standard_normal(K.shape[0])
     while True:
         try:
             w, V = spla.eigsh(Kc, k=k, M=Mc, sigma=-s, which="LM", v0=v0)
