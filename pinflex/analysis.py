@@ -27,7 +27,8 @@ from pinflex.core.autoreduce import (
     trial_holds,
 )
 from pinflex.core.solvers.batch import BATCH_ROWS_MAX, solve_many
-from pinflex.core.solvers.modal import Eigen, roundoff_estimates, solve
+from pinflex.core.solvers.modal import Eigen, solve
+from pinflex.core.solvers.roundoff import roundoff_estimates
 from pinflex.core.solvers.statics import frame_stiffness, principal
 from pinflex.core.solvers.wittrick_williams import solve_continuous
 from pinflex.core.structure import Attachment, Structure

@@ -225,3 +225,23 @@ def test_residual_vectors_bound_holds_at_tight_tolerance(name: str, elements: in
         assert np.all(err <= auto.error_estimate + 1e-12), (err, auto.error_estimate)
         assert np.all(auto.error_estimate <= 1e-6)
         assert auto.dofs < full.dofs
+
+
+@pytest.mark.parametrize("name", ["2prrr", "3t1r"])
+def test_auto_bound_holds_over_a_map_meshed_finer(name: str) -> None:
+    """Over a 4 x 4 map (20 elements per link, 4 modes), every pose's frequencies are
+    within the bound it states of the mesh's own: a scan of this kind found the 2-PRRR's
+    full mesh (sparse) losing one mode of a close pair on 3 of these 16 poses (its 4th
+    mode 1.1e-3 off, the bound 6.5e-6; fixed by core/solvers/sturm.py, 2026-12-25).
+    Reference: the full mesh as given (2-PRRR, 480 DOFs) and, for the 3T1R, the mesh
+    reduced with every fixed-interface mode of its links (114 per link: the mesh's
+    eigenproblem exactly, on 1890 of its 1906 DOFs): the 3T1R's full-mesh solve carries
+    round-off of 2e-8 to 6e-8 on its first mode, above that mode's bound (1e-8)."""
+    robot = pinflex.load(name)
+    grid = {a: np.linspace(-0.1, 0.1, 4) for a in list(robot.actuated)[:2]}
+    auto = pinflex.map(robot, grid=grid, n=4, track=False, elements=20)
+    ref = pinflex.map(robot, grid=grid, n=4, track=False, elements=20,
+                      reduce=False if name == "2prrr" else 114)
+    assert auto.ok.all() and ref.ok.all()
+    err = np.abs(auto.frequencies_hz / ref.frequencies_hz - 1)
+    assert np.all(err <= auto.error_estimate), float((err / auto.error_estimate).max())

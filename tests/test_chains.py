@@ -19,7 +19,7 @@ from pinflex.core.assembly.links import straight_link_matrices
 from pinflex.core.chains import chain_condensation, chain_nodes
 from pinflex.core.joints import rigid_offset
 from pinflex.core.sections import Material, rectangle
-from pinflex.core.solvers.modal import roundoff_estimates
+from pinflex.core.solvers.roundoff import roundoff_estimates
 from pinflex.core.storage import dense
 from pinflex.errors import ModelError
 

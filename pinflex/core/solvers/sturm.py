@@ -9,12 +9,16 @@ sigma M`` has negative pivots in an ``L D L^T`` factorisation. SuperLU gives tha
 factorisation when it keeps to diagonal pivots in a symmetric order (``diag_pivot_thresh
 = 0``, ``SymmetricMode``); the count is read only when its row and column orders agree.
 
-The count is taken a relative :data:`MARGIN` below the highest eigenvalue found, so that
-that eigenvalue's own rounding does not enter it: on the finely meshed links (a 2394-DOF
-interior), eigsh's eigenvalues are off by more than 1e-8 relative, and counts 1e-8 below
-them disagreed with the pairs found where 1e-6 below they all agreed (every bundled
-robot's links with 100 and 400 elements). A pair missed within the margin of the highest
-found would change that frequency by less than half the margin.
+The count is taken below the highest eigenvalue found by a relative margin, so that that
+eigenvalue's own rounding does not enter it: :data:`MARGIN`, or :data:`ROUNDOFF_FACTOR`
+times its first-order round-off estimate where that is larger
+(:func:`~pinflex.core.solvers.roundoff.roundoff_estimates`). On the finely meshed links (a
+2394-DOF interior), eigsh's eigenvalues are off by more than 1e-8 relative, and counts
+1e-8 below them disagreed with the pairs found where 1e-6 below they all agreed (every
+bundled robot's links with 100 and 400 elements); the 3T1R's full mesh with 200 elements
+per link (19 186 DOFs, round-off estimate 2.9e-5 on its 6th mode) disagreed 1e-5 below
+its 6th and agreed from 3e-5 below. A pair missed within the margin of the highest found
+would change that frequency by less than half the margin.
 """
 
 from __future__ import annotations
@@ -28,13 +32,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from pinflex.core.solvers.roundoff import roundoff_estimates
 from pinflex.errors import AnalysisError
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
 MARGIN = 1e-6
-"""Relative distance below the highest eigenvalue found at which the eigenvalues are counted."""
+"""Least relative distance below the highest eigenvalue found at which the eigenvalues are
+counted."""
+
+ROUNDOFF_FACTOR = 10.0
+"""The margin's multiple of the highest mode's round-off estimate (measured errors were up
+to 1.04 times the estimate)."""
 
 ATTEMPTS = 3
 """Solves of one problem, each with more pairs than the last, before a missed pair is an
@@ -69,13 +79,14 @@ def count_below(K: Any, M: Any, sigma: float) -> int | None:
     return int(np.count_nonzero(lu.U.diagonal() < 0.0))
 
 
-def missed(K: Any, M: Any, w: FloatArray, known: int = 0) -> int:
-    """How many eigenvalues below the highest of ``w`` (less :data:`MARGIN`) ``w`` lacks.
+def missed(K: Any, M: Any, w: FloatArray, V: FloatArray, known: int = 0) -> int:
+    """How many eigenvalues below the highest of ``w`` (less the margin) ``w`` lacks.
 
     Args:
         K: (N, N) stiffness.
         M: (N, N) mass.
         w: (k,) the eigenvalues found, ascending.
+        V: (N, k) their M-normalised vectors (the highest one's round-off sets the margin).
         known: eigenvalues below every one of ``w`` known without being in it (a model's
             zero-stiffness motions, whose zeros a solve removes).
 
@@ -84,7 +95,8 @@ def missed(K: Any, M: Any, w: FloatArray, known: int = 0) -> int:
     """
     if not w.size or not w[-1] > 0.0:
         return 0
-    sigma = float(w[-1]) * (1.0 - MARGIN)
+    ro = float(roundoff_estimates(K, M, w[-1:], V[:, -1:])[0])
+    sigma = float(w[-1]) * (1.0 - max(MARGIN, min(ROUNDOFF_FACTOR * ro, 0.5)))
     count = count_below(K, M, sigma)
     if count is None:
         log.info("the sparse eigensolve's pairs could not be checked by a Sturm count at "
@@ -118,7 +130,7 @@ def lowest_checked(solve: Callable[[int, int], tuple[FloatArray, FloatArray]], K
     for attempt in range(ATTEMPTS):
         w, V = solve(ask, attempt)
         w, V = w[:k], V[:, :k]
-        m = missed(K, M, w, known)
+        m = missed(K, M, w, V, known)
         if m == 0:
             return w, V
         top = float(w[-1])
