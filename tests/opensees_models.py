@@ -1,4 +1,5 @@
-"""Independent OpenSeesPy models of the bundled ``fivebar`` and ``stewart`` robots.
+"""Independent OpenSeesPy models of the bundled ``fivebar`` (at any motor angles) and ``stewart``
+robots.
 
 Written from the mechanisms' parameters (``PARAMS`` / ``geometry()`` in each robot's
 ``make.py``), never from pinflex's internal structures, so that a test comparing the two
@@ -113,12 +114,36 @@ def _eigen(ops: ModuleType, n: int) -> np.ndarray:
     return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * math.pi)
 
 
-def fivebar_frequencies(n_modes: int = 10, elements: int = 8) -> np.ndarray:
-    """First natural frequencies [Hz] of robots/fivebar at its home pose (motors locked)."""
+def fivebar_points(mot1: float = 0.0, mot2: float = 0.0) -> dict[str, tuple[float, ...]]:
+    """The five-bar's points A1, A2, K1, K2, P [m] with its motors turned by ``mot1``,
+    ``mot2`` [rad] (both about +z, as in its URDF), from its parameters alone: the elbows
+    on the proximal links' circles, the tip where the distal links' circles meet, on the
+    branch of the home pose (above the elbows)."""
+    mk = robot_params("fivebar")
+    p, g = mk.PARAMS, mk.geometry()
+    if mot1 == 0.0 and mot2 == 0.0:
+        return g
+    l1, l2 = p["l_prox"], p["l_dist"]
+    a1 = math.radians(p["prox_angle_deg"]) + mot1
+    a2 = math.pi - math.radians(p["prox_angle_deg"]) + mot2
+    A1, A2 = np.array(g["A1"]), np.array(g["A2"])
+    K1 = A1 + l1 * np.array([math.cos(a1), math.sin(a1), 0.0])
+    K2 = A2 + l1 * np.array([math.cos(a2), math.sin(a2), 0.0])
+    half = 0.5 * (K2 - K1)
+    d = float(np.linalg.norm(half))
+    up = np.array([-half[1], half[0], 0.0]) / d  # normal to K1 K2, on the home side
+    P = K1 + half + math.sqrt(l2 * l2 - d * d) * up
+    return {"A1": g["A1"], "A2": g["A2"], "K1": tuple(K1), "K2": tuple(K2), "P": tuple(P)}
+
+
+def fivebar_frequencies(n_modes: int = 10, elements: int = 8, mot1: float = 0.0,
+                        mot2: float = 0.0) -> np.ndarray:
+    """First natural frequencies [Hz] of robots/fivebar with its motors (locked) turned by
+    ``mot1``, ``mot2`` [rad] from the home pose (:func:`fivebar_points`)."""
     import openseespy.opensees as ops
 
     mk = robot_params("fivebar")
-    p, g = mk.PARAMS, mk.geometry()
+    p, g = mk.PARAMS, fivebar_points(mot1, mot2)
     E, rho = p["E"], p["rho"]
     G = E / (2.0 * (1.0 + p["nu"]))
     ops.wipe()
