@@ -72,21 +72,24 @@ def test_fivebar_matches_opensees():
     np.testing.assert_allclose(f_pf, f_os, rtol=1e-6)
 
 
-@pytest.mark.parametrize("mot1, mot2", [(0.15, 0.05), (-0.1, 0.12), (0.12, -0.15)])
-def test_fivebar_matches_opensees_away_from_home(mot1: float, mot2: float) -> None:
+@pytest.mark.parametrize("mot1, mot2, elements", [(0.15, 0.05, ELEMENTS), (-0.1, 0.12, ELEMENTS),
+                                                  (0.12, -0.15, ELEMENTS), (0.15, 0.05, 20)])
+def test_fivebar_matches_opensees_away_from_home(mot1: float, mot2: float,
+                                                 elements: int) -> None:
     """The five-bar with its motors turned: the OpenSees model's geometry from the
     mechanism's parameters and circle intersections (tests/opensees_models.py:
     fivebar_points), pinflex's from Pinocchio and its closure Newton. The same mesh
     agrees as at home (measured: 8.4e-10 at each of these poses, whose frequencies are
-    5-15 % from home's); the default (reduced) answer is within the bound it states, plus
-    that agreement."""
-    f_os = om.fivebar_frequencies(N_MODES, ELEMENTS, mot1, mot2)
+    5-15 % from home's; 8.6e-10 with 20 elements per link, whose 477 DOFs pinflex solves
+    sparse); the default (reduced) answer is within the bound it states, plus that
+    agreement."""
+    f_os = om.fivebar_frequencies(N_MODES, elements, mot1, mot2)
     robot = pinflex.load(om.ROBOTS / "fivebar")
     pose = {"mot1": mot1, "mot2": mot2}
-    full = pinflex.modes(robot, pose, n=N_MODES, elements=ELEMENTS, reduce=False)
+    full = pinflex.modes(robot, pose, n=N_MODES, elements=elements, reduce=False)
     np.testing.assert_allclose(full.frequencies_hz, f_os, rtol=1e-6)
-    assert not np.allclose(f_os, om.fivebar_frequencies(N_MODES, ELEMENTS), rtol=1e-3)
-    auto = pinflex.modes(robot, pose, n=N_MODES, elements=ELEMENTS)
+    assert not np.allclose(f_os, om.fivebar_frequencies(N_MODES, elements), rtol=1e-3)
+    auto = pinflex.modes(robot, pose, n=N_MODES, elements=elements)
     assert np.all(np.abs(auto.frequencies_hz / f_os - 1) <= auto.error_estimate + 1e-6)
 
 
