@@ -257,3 +257,31 @@ def test_a_target_on_a_robot_without_closures_is_reached() -> None:
         reached = data.oMf[fid].translation
         assert abs(reached[0] - target.values["x"]) < 1e-9
         assert abs(reached[2] - target.values["z"]) < 1e-9
+
+
+def test_far_poses_stay_on_the_branch_the_model_is_drawn_in(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """The five-bar with its motors turned by up to 0.8 rad: the tip where the distal links'
+    circles meet above the elbows (the branch drawn; closed form: tests/opensees_models.py
+    fivebar_points). The direct Newton from the URDF zero closed below them at 9 of these
+    289 poses (frequencies 40-45 % off, 2026-12-25); each is now solved again along the path
+    of its motors from the URDF zero (pinflex.robot.branch), and taken from there."""
+    import pinocchio as pin
+    from opensees_models import ROBOTS, fivebar_points
+
+    robot = pinflex.load(ROBOTS / "fivebar")
+    tool = robot.model.getFrameId("tool")
+    values = np.linspace(-0.8, 0.8, 17)
+    poses = [{"mot1": float(a), "mot2": float(b)} for a in values for b in values]
+    with caplog.at_level("INFO", logger="pinflex.robot.branch"):
+        got = solve_poses(robot, poses)
+    data = robot.model.createData()
+    for pose, p in zip(poses, got, strict=True):
+        assert isinstance(p, Pose)
+        pin.framesForwardKinematics(robot.model, data, p.q)
+        np.testing.assert_allclose(data.oMf[tool].translation,
+                                   fivebar_points(pose["mot1"], pose["mot2"])["P"], atol=1e-9)
+    assert caplog.text.count("another assembly branch") == 9
+    # one pose alone: the same configuration as among the others
+    flip = 12  # mot1 = -0.8, mot2 = 0.4 rad: one of the nine
+    _same(solve_pose(robot, poses[flip]), got[flip])

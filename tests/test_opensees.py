@@ -73,7 +73,8 @@ def test_fivebar_matches_opensees():
 
 
 @pytest.mark.parametrize("mot1, mot2, elements", [(0.15, 0.05, ELEMENTS), (-0.1, 0.12, ELEMENTS),
-                                                  (0.12, -0.15, ELEMENTS), (0.15, 0.05, 20)])
+                                                  (0.12, -0.15, ELEMENTS), (0.15, 0.05, 20),
+                                                  (-0.8, 0.4, ELEMENTS)])
 def test_fivebar_matches_opensees_away_from_home(mot1: float, mot2: float,
                                                  elements: int) -> None:
     """The five-bar with its motors turned: the OpenSees model's geometry from the
@@ -82,7 +83,8 @@ def test_fivebar_matches_opensees_away_from_home(mot1: float, mot2: float,
     agrees as at home (measured: 8.4e-10 at each of these poses, whose frequencies are
     5-15 % from home's; 8.6e-10 with 20 elements per link, whose 477 DOFs pinflex solves
     sparse); the default (reduced) answer is within the bound it states, plus that
-    agreement."""
+    agreement. At (-0.8, 0.4) pinflex closed the loop on the other branch (tip below the
+    elbows; its first frequency 45 % off) before pinflex.robot.branch."""
     f_os = om.fivebar_frequencies(N_MODES, elements, mot1, mot2)
     robot = pinflex.load(om.ROBOTS / "fivebar")
     pose = {"mot1": mot1, "mot2": mot2}

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
+from pinflex.robot.branch import on_the_path
 from pinflex.robot.closure import closure_gaps, loops
 from pinflex.robot.kinematics import neutral_data, scratch_data
 from pinflex.robot.limits import warn_outside_limits
@@ -278,6 +279,26 @@ def solve_poses(
         Per pose, in order, its :class:`Pose` or the error :func:`solve_pose` would
         raise for it.
     """
+    out = _solved(robot, poses, q0, max_iter)
+    # far from the URDF zero, the branch a path from it leads to (pinflex.robot.branch)
+    which = [i for i, got in enumerate(out) if isinstance(got, Pose)
+             and (q0 is None or q0[i] is None) and not isinstance(poses[i], Target)]
+    if which:
+        def along(robot: Robot, asked: list[dict[str, float]],
+                  starts: list[FloatArray | None]) -> list[object]:
+            return list(_solved(robot, asked, starts, max_iter))  # not checked again
+
+        on_the_path(robot, out, which, _scale(robot), along)
+    for got in out:  # the configurations returned, not those the path passed through
+        if isinstance(got, Pose):
+            warn_outside_limits(robot, got.q, got.name)
+    return out
+
+
+def _solved(robot: Robot, poses: Sequence[str | Mapping[str, float] | Target | None],
+            q0: Sequence[FloatArray | None] | None, max_iter: int
+            ) -> list[Pose | ConfigError | ClosureError | np.linalg.LinAlgError]:
+    """:func:`solve_poses` without the branch check and the joint limits."""
     if q0 is not None and len(q0) != len(poses):
         raise ConfigError(f"q0: {len(q0)} starting configurations for {len(poses)} poses "
                           f"(give one per pose, or None)")
@@ -398,7 +419,6 @@ def _finish(robot: Robot, name: str, vals: dict[str, float], q: FloatArray, r: F
             j = model.joints[robot.joint_id(jn)]
             vals[jn] = (float(np.arctan2(q[j.idx_q + 1], q[j.idx_q])) if j.nq == 2
                         else float(q[j.idx_q]))
-    warn_outside_limits(robot, q, name)
     return Pose(name, q, {k: float(v) for k, v in vals.items()}, gap)
 
 
