@@ -12,15 +12,20 @@ So a pose more than one :data:`STEP` from the URDF zero (in any actuator) is sol
 again along the straight path of its actuators from there, in steps of at most
 :data:`STEP`, each closed from the last; where the two configurations' joints lie more
 than :data:`APART` (times the robot's size) apart, the pose's is the path's, and the
-log says so. Measured on the bundled five-bar: the path in steps of 0.5 rad or less ends
-on the drawn branch at every pose of that grid (the same joints within 2e-12 m as in steps
-of 0.025 rad). A pose the path does not reach (it leaves the workspace on the way) keeps
-its direct configuration, unchecked, said at INFO level. The rest keep their direct
-configuration bit for bit.
+log says so. Not on a robot whose loops leave it free motions with its actuators held
+(the 2-PRRR, the Gepetto Delta and 5-bar): a path drifts along them (the 2-PRRR's
+joints by 2-5 mm over 0.3 m of its sliders, its frequencies by up to 0.2 %), so that the
+two configurations differ without being on two branches; there the direct configuration
+is kept and the difference said at INFO level. Measured on the bundled five-bar: the
+path in steps of 0.5 rad or less ends on the drawn branch at every pose of that grid
+(the same joints within 2e-12 m as in steps of 0.025 rad). A pose the path does not
+reach (it leaves the workspace on the way) keeps its direct configuration, unchecked,
+said at INFO level. The rest keep their direct configuration bit for bit.
 
-Not every model is as simple: the Gepetto Delta and 5-bar (drawn open, with free motions)
-end a path in steps of 0.2 rad elsewhere than one in steps of 0.025 rad at 9 and 5 of
-40 poses within 0.8 rad, where the direct solve did at 29 and 11.
+Left open: the models with free motions. The Gepetto Delta and 5-bar end their direct
+solves 1 cm or more away from a path in steps of 0.025 rad at 26 and 11 of 40 poses
+within 0.8 rad (a path in steps of 0.2 rad at 9 and 5): some of it drift, some of it other
+branches, which this check does not tell apart.
 """
 
 from __future__ import annotations
@@ -69,8 +74,8 @@ def joint_origins(robot: Robot, q: FloatArray) -> FloatArray:
 
 
 def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float,
-                solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]]
-                ) -> None:
+                solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]],
+                free_motions: bool) -> None:
     """Check the far poses of ``out`` against paths from the URDF zero, in place.
 
     Args:
@@ -80,6 +85,9 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
         which: the entries to check: Poses of actuator values solved from the URDF zero.
         scale: the robot's size [m].
         solve: :func:`~pinflex.robot.pose.solve_poses` (poses, a start for each).
+        free_motions: the robot's loops leave it free motions, its actuators held: a
+            path drifts along them, so the direct configuration is kept (and the
+            difference said).
     """
     far = {i: n for i in which if (n := steps(robot, out[i].actuated, scale)) > 1}
     q: dict[int, FloatArray | None] = dict.fromkeys(far)
@@ -101,8 +109,15 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
     for i in q:
         apart = float(np.max(np.linalg.norm(joint_origins(robot, out[i].q)
                                             - joint_origins(robot, path[i].q), axis=1)))
-        if apart > APART * scale:
-            log.info("pose %s: the loop closed on another assembly branch than the path from "
-                     "the URDF zero leads to (joints up to %.3g m apart): the path's "
-                     "configuration is taken", out[i].name, apart)
-            out[i] = replace(path[i], name=out[i].name)
+        if apart <= APART * scale:
+            continue
+        if free_motions:
+            log.info("pose %s: the loop closed %.3g m away (a joint) from where the path from "
+                     "the URDF zero leads; the robot has free motions, along which a path "
+                     "drifts: the direct configuration is kept, and may be on another "
+                     "assembly branch", out[i].name, apart)
+            continue
+        log.info("pose %s: the loop closed on another assembly branch than the path from "
+                 "the URDF zero leads to (joints up to %.3g m apart): the path's "
+                 "configuration is taken", out[i].name, apart)
+        out[i] = replace(path[i], name=out[i].name)

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from pinflex.core.rank import rank
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
 from pinflex.robot.branch import on_the_path
@@ -288,7 +289,7 @@ def solve_poses(
                   starts: list[FloatArray | None]) -> list[object]:
             return list(_solved(robot, asked, starts, max_iter))  # not checked again
 
-        on_the_path(robot, out, which, _scale(robot), along)
+        on_the_path(robot, out, which, _scale(robot), along, _free_motions(robot))
     for got in out:  # the configurations returned, not those the path passed through
         if isinstance(got, Pose):
             warn_outside_limits(robot, got.q, got.name)
@@ -429,6 +430,28 @@ def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatA
     if target is not None:
         w += [1.0 if k in ("x", "y", "z") else scale for k in TARGET_KEYS if k in target.values]
     return np.array(w)
+
+
+def _free_motions(robot: Robot) -> bool:
+    """True when, its actuators held, the robot's loops leave it free motions.
+
+    Its closure Jacobian (rotation rows times the robot's size, as the Newton weighs them)
+    is rank-deficient at the URDF zero: the 2-PRRR, the Gepetto Delta and 5-bar; not the
+    five-bar, the 3T1R or the 6-UPS. Found once.
+    """
+    found = cast("bool | None", robot.cache.get("kinematic free motions"))
+    if found is None:
+        model = robot.model
+        held = np.zeros(model.nv, dtype=bool)
+        for _, _, _, _, iv, nv in _actuators(robot):
+            held[iv : iv + nv] = True
+        free = (~held).nonzero()[0]
+        J = loops(robot).jacobians(model, model.createData(), pin.neutral(model)[None],
+                                   free)[0]
+        values = np.linalg.svd(_weights(robot, _scale(robot))[:, None] * J, compute_uv=False)
+        found = free.size > rank(values, what="free motions of the loops")
+        robot.cache["kinematic free motions"] = found
+    return found
 
 
 def _scale(robot: Robot) -> float:
