@@ -75,7 +75,7 @@ def joint_origins(robot: Robot, q: FloatArray) -> FloatArray:
 
 def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float,
                 solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]],
-                free_motions: bool) -> None:
+                free_motions: Callable[[], bool]) -> None:
     """Check the far poses of ``out`` against paths from the URDF zero, in place.
 
     Args:
@@ -85,9 +85,9 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
         which: the entries to check: Poses of actuator values solved from the URDF zero.
         scale: the robot's size [m].
         solve: :func:`~pinflex.robot.pose.solve_poses` (poses, a start for each).
-        free_motions: the robot's loops leave it free motions, its actuators held: a
-            path drifts along them, so the direct configuration is kept (and the
-            difference said).
+        free_motions: whether the robot's loops leave it free motions, its actuators
+            held (asked only where two configurations differ): a path drifts along them,
+            so the direct configuration is kept (and the difference said).
     """
     far = {i: n for i in which if (n := steps(robot, out[i].actuated, scale)) > 1}
     q: dict[int, FloatArray | None] = dict.fromkeys(far)
@@ -111,7 +111,7 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
                                             - joint_origins(robot, path[i].q), axis=1)))
         if apart <= APART * scale:
             continue
-        if free_motions:
+        if free_motions():
             log.info("pose %s: the loop closed %.3g m away (a joint) from where the path from "
                      "the URDF zero leads; the robot has free motions, along which a path "
                      "drifts: the direct configuration is kept, and may be on another "

@@ -289,7 +289,7 @@ def solve_poses(
                   starts: list[FloatArray | None]) -> list[object]:
             return list(_solved(robot, asked, starts, max_iter))  # not checked again
 
-        on_the_path(robot, out, which, _scale(robot), along, _free_motions(robot))
+        on_the_path(robot, out, which, _scale(robot), along, lambda: _free_motions(robot))
     for got in out:  # the configurations returned, not those the path passed through
         if isinstance(got, Pose):
             warn_outside_limits(robot, got.q, got.name)
