@@ -84,7 +84,8 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
             an entry on another branch than its path's is replaced by the path's.
         which: the entries to check: Poses of actuator values solved from the URDF zero.
         scale: the robot's size [m].
-        solve: :func:`~pinflex.robot.pose.solve_poses` (poses, a start for each).
+        solve: the poses' solver without this check (poses, a start for each: None,
+            the URDF zero), as :func:`~pinflex.robot.pose.solve_poses`.
         free_motions: whether the robot's loops leave it free motions, its actuators
             held (asked only where two configurations differ): a path drifts along them,
             so the direct configuration is kept (and the difference said).

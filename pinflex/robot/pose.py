@@ -284,7 +284,7 @@ def solve_poses(
     # far from the URDF zero, the branch a path from it leads to (pinflex.robot.branch)
     which = [i for i, got in enumerate(out) if isinstance(got, Pose)
              and (q0 is None or q0[i] is None) and not isinstance(poses[i], Target)]
-    if which:
+    if which and robot.closures.pairs:  # (a robot without loops has one configuration)
         def along(robot: Robot, asked: list[dict[str, float]],
                   starts: list[FloatArray | None]) -> list[object]:
             return list(_solved(robot, asked, starts, max_iter))  # not checked again
