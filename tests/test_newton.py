@@ -264,7 +264,7 @@ def test_far_poses_stay_on_the_branch_the_model_is_drawn_in(
     """The five-bar with its motors turned by up to 0.8 rad: the tip where the distal links'
     circles meet above the elbows (the branch drawn; closed form: tests/opensees_models.py
     fivebar_points). The direct Newton from the URDF zero closed below them at 9 of these
-    289 poses (frequencies 40-45 % off, 2026-12-25); each is now solved again along the path
+    289 poses (the first frequency 36-37 % off, 2026-12-25); each is now solved again along the path
     of its motors from the URDF zero (pinflex.robot.branch), and taken from there."""
     import pinocchio as pin
     from opensees_models import ROBOTS, fivebar_points

@@ -84,7 +84,7 @@ def test_fivebar_matches_opensees_away_from_home(mot1: float, mot2: float,
     5-15 % from home's; 8.6e-10 with 20 elements per link, whose 477 DOFs pinflex solves
     sparse); the default (reduced) answer is within the bound it states, plus that
     agreement. At (-0.8, 0.4) pinflex closed the loop on the other branch (tip below the
-    elbows; its first frequency 45 % off) before pinflex.robot.branch."""
+    elbows; its first frequency 36 % off) before pinflex.robot.branch."""
     f_os = om.fivebar_frequencies(N_MODES, elements, mot1, mot2)
     robot = pinflex.load(om.ROBOTS / "fivebar")
     pose = {"mot1": mot1, "mot2": mot2}

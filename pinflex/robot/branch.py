@@ -5,8 +5,9 @@ a Delta's elbows in or out). The damped Newton of :mod:`pinflex.robot.pose` star
 pose from the URDF zero configuration, and far from it can land on another branch than
 the one the model is drawn in: with its motors turned by up to 0.8 rad, the bundled
 five-bar closed with its tip below the elbows at 9 of 289 poses of a grid, the 3T1R
-elsewhere at 2 of 40 random poses within 0.5 rad, each with frequencies 22-45 % off
-those of the drawn branch (2026-12-25).
+elsewhere at 2 of 40 random poses within 0.5 rad. The five-bar's first frequency was then
+36-37 % off that of the drawn branch (OpenSees' model of it, built from the closed form),
+another mode up to 66 %; the 3T1R's 22-25 % (2026-12-25).
 
 So a pose more than one :data:`STEP` from the URDF zero (in any actuator) is solved
 again along the straight path of its actuators from there, in steps of at most
