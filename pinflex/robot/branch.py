@@ -41,6 +41,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from pinflex.robot.kinematics import scratch_data
 from pinflex.robot.robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -69,7 +70,7 @@ def steps(robot: Robot, values: Mapping[str, float], scale: float) -> int:
 
 def joint_origins(robot: Robot, q: FloatArray) -> FloatArray:
     """(n_joints, 3) every joint's origin at configuration ``q`` [m]."""
-    data = robot.model.createData()
+    data = scratch_data(robot)
     pin.forwardKinematics(robot.model, data, q)
     return np.array([M.translation for M in data.oMi])
 

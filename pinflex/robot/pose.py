@@ -446,7 +446,7 @@ def _free_motions(robot: Robot) -> bool:
         for _, _, _, _, iv, nv in _actuators(robot):
             held[iv : iv + nv] = True
         free = (~held).nonzero()[0]
-        J = loops(robot).jacobians(model, model.createData(), pin.neutral(model)[None],
+        J = loops(robot).jacobians(model, scratch_data(robot), pin.neutral(model)[None],
                                    free)[0]
         values = np.linalg.svd(_weights(robot, _scale(robot))[:, None] * J, compute_uv=False)
         found = free.size > rank(values, what="free motions of the loops")
