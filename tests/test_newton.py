@@ -264,8 +264,8 @@ def test_far_poses_stay_on_the_branch_the_model_is_drawn_in(
     """The five-bar with its motors turned by up to 0.8 rad: the tip where the distal links'
     circles meet above the elbows (the branch drawn; closed form: tests/opensees_models.py
     fivebar_points). The direct Newton from the URDF zero closed below them at 9 of these
-    289 poses (the first frequency 36-37 % off, 2026-12-25); each is now solved again along the path
-    of its motors from the URDF zero (pinflex.robot.branch), and taken from there."""
+    289 poses (the first frequency 36-37 % off, 2026-12-25); each is now solved again along
+    the path of its motors from their zero (pinflex.robot.branch), and taken from there."""
     import pinocchio as pin
     from opensees_models import ROBOTS, fivebar_points
 
@@ -285,3 +285,115 @@ def test_far_poses_stay_on_the_branch_the_model_is_drawn_in(
     # one pose alone: the same configuration as among the others
     flip = 12  # mot1 = -0.8, mot2 = 0.4 rad: one of the nine
     _same(solve_pose(robot, poses[flip]), got[flip])
+
+
+def _walked(robot: pinflex.Robot, pose: dict[str, float], steps: int) -> FloatArray:
+    """The configuration at the end of the straight path of ``pose``'s actuators from their
+    zero (its loops closed), in ``steps`` steps, each closed from the last (warm starts:
+    not checked again)."""
+    q = solve_pose(robot, {}).q
+    for k in range(1, steps + 1):
+        q = solve_pose(robot, {j: v * k / steps for j, v in pose.items()}, q0=q).q
+    return q
+
+
+def test_far_poses_of_a_robot_with_free_motions_follow_the_path(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """The Gepetto Delta as it is: its loops leave it three free motions (the joint spheres
+    spin), which move no joint. Its direct Newton from the URDF zero closed 1.1-12 cm (a
+    joint) away from the path of its motors at these six poses of a 5 x 5 grid within
+    0.6 rad (on a 12.5 cm robot; its first 4 frequencies 6-24 % off, 2026-12-25), where
+    before the check skipped robots with free motions. Reference: the path walked in 256
+    steps (one in 1024 steps ends within 1e-9 m of it)."""
+    from pinflex.robot.branch import joint_origins
+
+    src = require(THIRD_PARTY) / "robot_delta"
+    for f in ("robot.urdf", "robot.yaml"):
+        shutil.copy(src / f, tmp_path / f)
+    robot = pinflex.load(write_flex(tmp_path / "flex.toml", "robot_delta").parent)
+    poses = [{"mot1_rod1": a, "mot1_rod2": b}
+             for a, b in [(0.0, -0.6), (0.3, -0.6), (0.3, -0.3), (0.0, 0.6), (0.3, 0.6),
+                          (0.6, -0.3)]]
+    with caplog.at_level("INFO", logger="pinflex.robot.branch"):
+        got = solve_poses(robot, poses)
+    assert caplog.text.count("another assembly branch") == 6
+    for pose, p in zip(poses, got, strict=True):
+        assert isinstance(p, Pose)
+        walked = joint_origins(robot, _walked(robot, pose, 256))
+        np.testing.assert_allclose(joint_origins(robot, p.q), walked, atol=1e-9)
+
+
+def test_paths_start_from_the_loops_closed_not_from_the_urdf_zero(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """The Gepetto 5-bar is drawn with its loop open (1.6 rad and 0.15 m from closed). A
+    path's first step closed from there ended with its tip on the other side (0.89 m
+    away; the first 4 frequencies 56-62 % off) at the first two poses, whose direct solves
+    were right, and did not find the third's (its direct solve 0.86 m off, 98 %). Paths
+    start from the actuators' zero closed (pinflex.robot.branch.start). Reference: the
+    path walked in 256 steps from there (one in 1024 steps ends within 2e-12 m of it)."""
+    from pinflex.robot.branch import joint_origins
+
+    src = require(THIRD_PARTY) / "5bar_linkage"
+    for f in ("robot.urdf", "robot.yaml"):
+        shutil.copy(src / f, tmp_path / f)
+    robot = pinflex.load(write_flex(tmp_path / "flex.toml", "5bar_linkage").parent)
+    poses = [{"mot1": 0.5, "mot2": 0.66}, {"mot1": -0.75, "mot2": -0.6},
+             {"mot1": 0.3, "mot2": 0.24}]
+    with caplog.at_level("INFO", logger="pinflex.robot.branch"):
+        got = solve_poses(robot, poses)
+    assert caplog.text.count("another assembly branch") == 1
+    for pose, p in zip(poses, got, strict=True):
+        assert isinstance(p, Pose)
+        walked = joint_origins(robot, _walked(robot, pose, 256))
+        np.testing.assert_allclose(joint_origins(robot, p.q), walked, atol=1e-9)
+
+
+def test_walks_that_never_agree_are_said(monkeypatch: pytest.MonkeyPatch,
+                                         caplog: pytest.LogCaptureFixture) -> None:
+    """Where no two walks of a path agree (it passes where branches meet), the finest is
+    taken and a warning says so, naming the two last step counts. Made here by walks that
+    end on the five-bar's two branches in turn (its flip pose: tests above)."""
+    import dataclasses
+
+    import pinflex.robot.branch as branch
+    from pinflex.robot.pose import _solved
+
+    robot = pinflex.load("fivebar")
+    pose = {"mot1": -0.8, "mot2": 0.4}  # 4 steps of 0.25 rad
+    right = solve_pose(robot, pose)
+    wrong = _solved(robot, [pose], None, 200)[0]  # the direct solve, unchecked
+    assert isinstance(wrong, Pose)
+
+    def walk(robot: pinflex.Robot, out: list[object], far: dict[int, int],
+             solve: object) -> dict[int, Pose]:
+        # 4, 16, 64 steps: the drawn branch; 8, 32: the other
+        return {i: dataclasses.replace(right if (n.bit_length() % 2) else wrong, name="custom")
+                for i, n in far.items()}
+
+    monkeypatch.setattr(branch, "_walk", walk)
+    with caplog.at_level("INFO", logger="pinflex.robot.branch"):
+        got = solve_poses(robot, [pose])[0]
+    assert "in 32 and 64 steps end on different assembly branches" in caplog.text
+    assert caplog.records[-1].levelname == "WARNING"
+    assert isinstance(got, Pose)
+    np.testing.assert_array_equal(got.q, right.q)
+
+
+def test_joints_compared_are_those_free_motions_leave_in_place(tmp_path: Path) -> None:
+    """What two assemblies are compared on: the 2-PRRR's free motions swing its arms
+    (every joint past the hips moves), the Gepetto Delta's spin its joint spheres (no
+    joint moves); the five-bar has none."""
+    from pinflex.robot.pose import _compared_joints
+
+    robot = pinflex.load("2prrr")
+    q = solve_pose(robot, {"mot1": 0.1}).q
+    kept = [robot.model.names[int(j)] for j in _compared_joints(robot, [q]).nonzero()[0]]
+    assert kept == ["universe", "mot1", "hip_1", "mot2", "hip_2"]
+    src = require(THIRD_PARTY) / "robot_delta"
+    for f in ("robot.urdf", "robot.yaml"):
+        shutil.copy(src / f, tmp_path / f)
+    delta = pinflex.load(write_flex(tmp_path / "flex.toml", "robot_delta").parent)
+    q = solve_pose(delta, {"mot1_rod1": 0.3, "mot1_rod2": -0.3}).q
+    assert _compared_joints(delta, [q, pinflex.solve_pose(delta).q]).all()
+    fivebar = pinflex.load("fivebar")
+    assert _compared_joints(fivebar, [solve_pose(fivebar).q]).all()

@@ -10,23 +10,41 @@ elsewhere at 2 of 40 random poses within 0.5 rad. The five-bar's first frequency
 another mode up to 66 %; the 3T1R's 22-25 % (2026-12-25).
 
 So a pose more than one :data:`STEP` from the URDF zero (in any actuator) is solved
-again along the straight path of its actuators from there, in steps of at most
-:data:`STEP`, each closed from the last; where the two configurations' joints lie more
-than :data:`APART` (times the robot's size) apart, the pose's is the path's, and the
-log says so. Not on a robot whose loops leave it free motions with its actuators held
-(the 2-PRRR, the Gepetto Delta and 5-bar): a path drifts along them (the 2-PRRR's
-joints by 2-5 mm over 0.3 m of its sliders, its frequencies by up to 0.2 %), so that the
-two configurations differ without being on two branches; there the direct configuration
-is kept and the difference said at INFO level. Measured on the bundled five-bar: the
-path in steps of 0.5 rad or less ends on the drawn branch at every pose of that grid
-(the same joints within 2e-12 m as in steps of 0.025 rad). A pose the path does not
-reach (it leaves the workspace on the way) keeps its direct configuration, unchecked,
-said at INFO level. The rest keep their direct configuration bit for bit.
+again along the straight path of its actuators, in steps of at most :data:`STEP`, each
+closed from the last, the first from the actuators' zero closed (:func:`start`). Where
+the two configurations' joints lie more than :data:`APART` (times the robot's size)
+apart, the path is walked again in half the steps, until two walks agree (at most
+:data:`REFINE` times), and the pose's configuration is theirs (said at INFO level). Where
+no two walks agree, the path passes where branches meet (a singular configuration): the
+finest walk's is taken, and a warning says so. A pose the path does not reach (it leaves
+the workspace on the way) keeps its direct configuration, unchecked, said at INFO level.
+The rest keep their direct configuration bit for bit.
 
-Left open: the models with free motions. The Gepetto Delta and 5-bar end their direct
-solves 1 cm or more away from a path in steps of 0.025 rad at 26 and 11 of 40 poses
-within 0.8 rad (a path in steps of 0.2 rad at 9 and 5): some of it drift, some of it other
-branches, which this check does not tell apart.
+Free motions. Where the loops leave free motions with the actuators held, two
+configurations are compared on the joints those motions move at neither: a path drifts
+along them (the 2-PRRR's arms swing, its joints drift 2-5 mm over 0.3 m of its sliders,
+its frequencies up to 0.2 %), so the two can differ there on one branch. The 2-PRRR is
+thus compared on its sliders and hips (which its actuators alone place: its direct
+configuration is kept); the Gepetto Delta's and 5-bar's free motions spin their joint
+spheres and move no joint: all their joints are compared.
+
+Measured (2026-12-25), against the path walked in 1024 steps from the actuators' zero
+where one in 256 steps ends within 1 % of it (a clear reference), joints more than 1 %
+of the robot's size off counted:
+
+- Gepetto Delta, 40 random poses within 0.8 rad (36 with a clear reference): 21 direct
+  solves off (the first 4 frequencies up to 51 %), 4 after the check; a 5 x 5 grid within
+  0.6 rad (22 clear): 9 off, 3 after.
+- Gepetto 5-bar, 40 random poses within 0.8 rad (all clear): 7 off (up to 98 %), 2 after;
+  the 5 x 5 grid: 2 off (36 %), 2 after.
+- The bundled five-bar within 0.8 rad and 3T1R within 0.5 rad (40 random poses each, 40
+  and 33 clear): 1 off each (37 and 46 %), none after; the 2-PRRR within 0.3 m: none.
+
+What is left: a walk that agrees with the direct solve is not walked again, and both can
+be off. At the Gepetto 5-bar's four poses left, walks in 1-3 steps end there (the grid's
+two), and in up to 8 and 15 (the random two); a finer :data:`STEP` costs every pose
+beyond it a walk (below). Where walks in 256 and 1024 steps part (the Delta's 4 of 40),
+no path tells which branch the model is drawn in.
 """
 
 from __future__ import annotations
@@ -49,7 +67,12 @@ log = logging.getLogger(__name__)
 
 STEP = 0.25
 """Largest step of the path [rad] for a revolute actuator; times the robot's size [m] for a
-prismatic one."""
+prismatic one. At 0.1 fewer walks end on another branch than the fine paths while
+agreeing with the direct solve (so unchecked): of 40 random poses within 0.8 rad, the
+Gepetto Delta's 1 against 4, the Gepetto 5-bar's 2 against 2; but every pose beyond 0.1
+rad walks a path: the five-bar map's poses within 0.15 rad closed in 0.196 against 0.090
+ms a pose (2026-12-25)."""
+
 
 APART = 0.01
 """Joints farther apart than this times the robot's size: another branch."""
@@ -77,7 +100,7 @@ def joint_origins(robot: Robot, q: FloatArray) -> FloatArray:
 
 def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float,
                 solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]],
-                free_motions: Callable[[], bool]) -> None:
+                compared: Callable[[FloatArray, FloatArray], NDArray[np.bool_]]) -> None:
     """Check the far poses of ``out`` against paths from the URDF zero, in place.
 
     Args:
@@ -88,39 +111,128 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
         scale: the robot's size [m].
         solve: the poses' solver without this check (poses, a start for each: None,
             the URDF zero), as :func:`~pinflex.robot.pose.solve_poses`.
-        free_motions: whether the robot's loops leave it free motions, its actuators
-            held (asked only where two configurations differ): a path drifts along them,
-            so the direct configuration is kept (and the difference said).
+        compared: (n_joints,) the joints two configurations are compared on: those the
+            robot's free motions (its loops', its actuators held) move at neither, along
+            which a path drifts (asked only where the two differ).
     """
     far = {i: n for i in which if (n := steps(robot, out[i].actuated, scale)) > 1}
-    q: dict[int, FloatArray | None] = dict.fromkeys(far)
+    path = _walk(robot, out, far, solve)
+    # where a path leads elsewhere, it is walked again in half the steps until two agree
+    pending = {i: far[i] for i, p in path.items() if not _decide(robot, out, i, p, scale,
+                                                                  compared, taken=False)}
+    for _ in range(REFINE):
+        if not pending:
+            break
+        twice = {i: 2 * n for i, n in pending.items()}
+        finer = _walk(robot, out, twice, solve)
+        for i in list(pending):
+            if i not in finer:  # (said by _walk; the direct configuration kept)
+                del pending[i]
+            elif _apart(robot, path[i].q, finer[i].q, compared, scale)[1] <= APART * scale:
+                del pending[i]
+                _decide(robot, out, i, finer[i], scale, compared)
+            else:
+                path[i], pending[i] = finer[i], twice[i]
+    for i, n in pending.items():
+        log.warning("pose %s: paths of its actuators from their zero in %d and %d steps "
+                    "end on different assembly branches (joints up to %.3g m apart): the path "
+                    "passes where branches meet (a singular configuration), and the branch "
+                    "depends on how the robot got there; the finest path's is taken",
+                    out[i].name, n // 2, n, _apart(robot, out[i].q, path[i].q, compared, scale)[1])
+        out[i] = replace(path[i], name=out[i].name)
+
+
+REFINE = 4
+"""Times a path that leads elsewhere than the direct solve is walked again, in half the
+steps each time, until two walks agree (the finest in :data:`STEP` / 16)."""
+
+
+def _walk(robot: Robot, out: list[Any], far: Mapping[int, int],
+          solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]]
+          ) -> dict[int, Any]:
+    """The poses ``far`` (entry of ``out``: steps) solved along their paths, together.
+
+    Each step is closed from the last, the first from :func:`start`; the last is the
+    pose's own values, not their k / n multiples (rounding). A pose the path does not
+    reach is left out (said at INFO level).
+    """
+    if not far:
+        return {}
+    q: dict[int, FloatArray | None] = dict.fromkeys(far, start(robot, solve))
     path: dict[int, Any] = {}
     for k in range(1, max(far.values(), default=0) + 1):
         at = [i for i in q if far[i] >= k]
-        # the last step is the pose's own values, not their k / n multiples (rounding)
         asked = [{j: v if k == far[i] else v * k / far[i] for j, v in out[i].actuated.items()}
                  for i in at]
         for i, got in zip(at, solve(robot, asked, [q[i] for i in at]), strict=True):
             if isinstance(got, Exception):
                 del q[i]
+                path.pop(i, None)
                 log.info("pose %s: not reached along the straight path of its actuators from "
-                         "the URDF zero (%s): its assembly branch is not checked",
-                         out[i].name, got)
+                         "their zero in %d steps (%s): its assembly branch is not checked",
+                         out[i].name, far[i], got)
             else:
                 q[i] = got.q
                 path[i] = got
-    for i in q:
-        apart = float(np.max(np.linalg.norm(joint_origins(robot, out[i].q)
-                                            - joint_origins(robot, path[i].q), axis=1)))
-        if apart <= APART * scale:
-            continue
-        if free_motions():
-            log.info("pose %s: the loop closed %.3g m away (a joint) from where the path from "
-                     "the URDF zero leads; the robot has free motions, along which a path "
-                     "drifts: the direct configuration is kept, and may be on another "
-                     "assembly branch", out[i].name, apart)
-            continue
-        log.info("pose %s: the loop closed on another assembly branch than the path from "
-                 "the URDF zero leads to (joints up to %.3g m apart): the path's "
-                 "configuration is taken", out[i].name, apart)
-        out[i] = replace(path[i], name=out[i].name)
+    return path
+
+
+def start(robot: Robot,
+          solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]]
+          ) -> FloatArray | None:
+    """Where every path starts: the actuators at zero, the loops closed from the URDF zero.
+
+    Found once; None (the URDF zero itself) where the loops do not close there.
+
+    Not the URDF zero: a model may be drawn with its loops open (the Gepetto 5-bar's
+    closure 1.6 rad and 0.15 m from closed), and a first step closed from there can land
+    on either branch, as a direct solve does: the 5-bar's paths from there to its motors
+    at (0.27, 0.24) rad in 4, 6 or 8 steps ended with its tip 0.87 m from those in 1-3 or
+    16-256 steps, and at (0.5, 0.66) and (-0.75, -0.6) on the other side of its direct
+    solves, which were right (tests/test_newton.py).
+    """
+    key = "branch start"
+    if key not in robot.cache:
+        got = solve(robot, [{}], [None])[0]  # (every actuator at its zero)
+        robot.cache[key] = None if isinstance(got, Exception) else got.q
+    return cast("FloatArray | None", robot.cache[key])
+
+
+def _apart(robot: Robot, qa: FloatArray, qb: FloatArray,
+           compared: Callable[[FloatArray, FloatArray], NDArray[np.bool_]], scale: float
+           ) -> tuple[float, float]:
+    """How far apart two configurations' joints lie [m]: all of them, and those compared.
+
+    The joints compared are asked for only where the first is above :data:`APART`.
+    """
+    d = np.linalg.norm(joint_origins(robot, qa) - joint_origins(robot, qb), axis=1)
+    if float(d.max()) <= APART * scale:
+        return float(d.max()), float(d.max())
+    return float(d.max()), float(d[compared(qa, qb)].max(initial=0.0))
+
+
+def _decide(robot: Robot, out: list[Any], i: int, path: Any, scale: float,
+            compared: Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
+            taken: bool = True) -> bool:
+    """Pose ``i``'s configuration against its path's: whether it is settled.
+
+    Kept where the two lie within :data:`APART`, or apart only in joints free motions
+    move (said); else, with ``taken``, the path's (said; two walks agreed on it),
+    without, left for a finer walk (False).
+    """
+    d = _apart(robot, out[i].q, path.q, compared, scale)
+    if d[0] <= APART * scale:
+        return True
+    if d[1] <= APART * scale:
+        log.info("pose %s: the loop closed %.3g m away (a joint) from where the path of its "
+                 "actuators from their zero leads, all of it in joints the robot's free "
+                 "motions move (along which a path drifts): the direct configuration is "
+                 "kept, and may be on another assembly branch", out[i].name, d[0])
+        return True
+    if not taken:
+        return False
+    log.info("pose %s: the loop closed on another assembly branch than the path of its "
+             "actuators from their zero leads to (joints up to %.3g m apart): the path's "
+             "configuration is taken", out[i].name, d[1])
+    out[i] = replace(path, name=out[i].name)
+    return True

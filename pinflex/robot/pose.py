@@ -289,7 +289,8 @@ def solve_poses(
                   starts: list[FloatArray | None]) -> list[object]:
             return list(_solved(robot, asked, starts, max_iter))  # not checked again
 
-        on_the_path(robot, out, which, _scale(robot), along, lambda: _free_motions(robot))
+        on_the_path(robot, out, which, _scale(robot), along,
+                    lambda a, b: _compared_joints(robot, (a, b)))
     for got in out:  # the configurations returned, not those the path passed through
         if isinstance(got, Pose):
             warn_outside_limits(robot, got.q, got.name)
@@ -432,26 +433,51 @@ def _weights(robot: Robot, scale: float, target: Target | None = None) -> FloatA
     return np.array(w)
 
 
-def _free_motions(robot: Robot) -> bool:
-    """True when, its actuators held, the robot's loops leave it free motions.
+MOVED = 1e-8
+"""A joint's origin moves along a free motion where its speed exceeds this times the robot's
+size per unit of the motion (rounding leaves 1e-17 to 1e-15 on the Gepetto Delta's joints,
+which its sphere spins do not move; the 2-PRRR's knees and wrists 0.73 and 0.95 m, its
+size 2.5 m)."""
 
-    Its closure Jacobian (rotation rows times the robot's size, as the Newton weighs them)
-    is rank-deficient at the URDF zero: the 2-PRRR, the Gepetto Delta and 5-bar; not the
-    five-bar, the 3T1R or the 6-UPS. Found once.
+
+def _compared_joints(robot: Robot, qs: Sequence[FloatArray]) -> NDArray[np.bool_]:
+    """(n_joints,) the joints two assemblies are compared on (the universe included).
+
+    Those whose origins no free motion of the loops (its actuators held: the null space of
+    the closure Jacobian, its rotation rows times the robot's size as the Newton weighs
+    them) moves at any of the configurations ``qs``. All of them on a robot without free
+    motions (the five-bar, the 3T1R, the 6-UPS) or whose free motions spin its joint
+    spheres (the Gepetto Delta and 5-bar); the 2-PRRR's swing its arms, and leave the
+    sliders and hips. Asked at the configurations themselves, not at the URDF zero, where
+    the loops may be open (the Gepetto 5-bar's there leave it two free motions, one
+    moving its tip; closed, one that moves no joint).
     """
-    found = cast("bool | None", robot.cache.get("kinematic free motions"))
-    if found is None:
-        model = robot.model
-        held = np.zeros(model.nv, dtype=bool)
-        for _, _, _, _, iv, nv in _actuators(robot):
-            held[iv : iv + nv] = True
-        free = (~held).nonzero()[0]
-        J = loops(robot).jacobians(model, scratch_data(robot), pin.neutral(model)[None],
-                                   free)[0]
-        values = np.linalg.svd(_weights(robot, _scale(robot))[:, None] * J, compute_uv=False)
-        found = free.size > rank(values, what="free motions of the loops")
-        robot.cache["kinematic free motions"] = found
-    return found
+    model = robot.model
+    keep = np.ones(model.njoints, dtype=bool)
+    scale = _scale(robot)
+    free = (~_held(robot)).nonzero()[0]
+    data = scratch_data(robot)
+    for q in qs:
+        J = _weights(robot, scale)[:, None] * loops(robot).jacobians(model, data, q[None],
+                                                                     free)[0]
+        _, values, Vt = np.linalg.svd(J)
+        N = Vt[rank(values, what="free motions of the loops"):].T  # (free, k), orthonormal
+        if not N.shape[1]:
+            continue
+        # data holds the joint Jacobians at q (Loops.jacobians)
+        for j in range(1, model.njoints):
+            speed = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)[:3, free] @ N
+            if float(np.abs(speed).max(initial=0.0)) > MOVED * scale:
+                keep[j] = False
+    return keep
+
+
+def _held(robot: Robot) -> NDArray[np.bool_]:
+    """(nv,) the actuators' velocities."""
+    held = np.zeros(robot.model.nv, dtype=bool)
+    for _, _, _, _, iv, nv in _actuators(robot):
+        held[iv : iv + nv] = True
+    return held
 
 
 def _scale(robot: Robot) -> float:
