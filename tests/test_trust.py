@@ -290,8 +290,8 @@ def test_warm_start_fallback_is_logged(caplog) -> None:
 def test_pose_outside_urdf_limits_warns(capsys) -> None:
     rc, _, err = cli(capsys, "modes", "2prrr", "-n", "1", "--pose", "mot1=0.7")
     assert rc == 0
-    assert "pinflex: warning: pose 'custom': robot.urdf: joint 'mot1' at 0.7 m is outside its " \
-           "limits [-0.5, 0.5]" in err
+    assert "pinflex: warning: pose 'custom' (mot1=0.7, mot2=0): robot.urdf: joint 'mot1' at " \
+           "0.7 m is outside its limits [-0.5, 0.5]" in err
 
 
 # ------------------------------------------------------------------ pinflex check

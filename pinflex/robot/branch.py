@@ -138,7 +138,7 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
                     "end on different assembly branches (joints up to %.3g m apart): the path "
                     "passes where branches meet (a singular configuration), and the branch "
                     "depends on how the robot got there; the finest path's is taken",
-                    out[i].name, n // 2, n, _apart(robot, out[i].q, path[i].q, compared, scale)[1])
+                    out[i].label, n // 2, n, _apart(robot, out[i].q, path[i].q, compared, scale)[1])
         out[i] = replace(path[i], name=out[i].name)
 
 
@@ -170,7 +170,7 @@ def _walk(robot: Robot, out: list[Any], far: Mapping[int, int],
                 path.pop(i, None)
                 log.info("pose %s: not reached along the straight path of its actuators from "
                          "their zero in %d steps (%s): its assembly branch is not checked",
-                         out[i].name, far[i], got)
+                         out[i].label, far[i], got)
             else:
                 q[i] = got.q
                 path[i] = got
@@ -227,12 +227,12 @@ def _decide(robot: Robot, out: list[Any], i: int, path: Any, scale: float,
         log.info("pose %s: the loop closed %.3g m away (a joint) from where the path of its "
                  "actuators from their zero leads, all of it in joints the robot's free "
                  "motions move (along which a path drifts): the direct configuration is "
-                 "kept, and may be on another assembly branch", out[i].name, d[0])
+                 "kept, and may be on another assembly branch", out[i].label, d[0])
         return True
     if not taken:
         return False
     log.info("pose %s: the loop closed on another assembly branch than the path of its "
              "actuators from their zero leads to (joints up to %.3g m apart): the path's "
-             "configuration is taken", out[i].name, d[1])
+             "configuration is taken", out[i].label, d[1])
     out[i] = replace(path, name=out[i].name)
     return True

@@ -85,6 +85,9 @@ def outside_limits(robot: Robot, q: FloatArray, tol: float = 1e-9) -> list[str]:
 
 
 def warn_outside_limits(robot: Robot, q: FloatArray, pose: str) -> None:
-    """Log a warning per joint that the pose puts outside its URDF limits."""
+    """Log a warning per joint that the pose puts outside its URDF limits.
+
+    ``pose``: the pose as messages name it (``Pose.label``).
+    """
     for msg in outside_limits(robot, q):
-        log.warning("pose %r: %s", pose, msg)
+        log.warning("pose %s: %s", pose, msg)

@@ -85,6 +85,16 @@ class Pose:
     actuated: dict[str, float]
     gap: float
 
+    @property
+    def label(self) -> str:
+        """The pose as messages name it: its name, and a dict's actuator values.
+
+        The poses of a map, given as dicts, are all named "custom".
+        """
+        if self.name != "custom":
+            return repr(self.name)
+        return f"'custom' ({', '.join(f'{j}={v:.6g}' for j, v in self.actuated.items())})"
+
 
 def pose_values(robot: Robot, pose: str | Mapping[str, float] | Target | None
                 ) -> tuple[str, dict[str, float]]:
@@ -293,7 +303,7 @@ def solve_poses(
                     lambda a, b: _compared_joints(robot, (a, b)))
     for got in out:  # the configurations returned, not those the path passed through
         if isinstance(got, Pose):
-            warn_outside_limits(robot, got.q, got.name)
+            warn_outside_limits(robot, got.q, got.label)
     return out
 
 
