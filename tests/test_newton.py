@@ -11,6 +11,7 @@ not change with the batch it is in, nor with where its rows sit in memory.
 from __future__ import annotations
 
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -189,13 +190,18 @@ def test_solve_poses_is_solve_pose_bit_for_bit(name: str, spread: float) -> None
         _same(got, _solved_alone(robot, pose))
 
 
-@pytest.mark.parametrize("name", ["robot_delta", "5bar_linkage", "5bar_linkage_iso3d"])
-def test_models_of_others_bit_for_bit(name: str, tmp_path: Path) -> None:
-    # the Gepetto collection's models as they are, with our flex.toml
+def _gepetto(tmp_path: Path, name: str) -> pinflex.Robot:
+    """A Gepetto collection model as it is, with our flex.toml (tests/test_third_party.py)."""
     src = require(THIRD_PARTY) / name
     for f in ("robot.urdf", "robot.yaml"):
         shutil.copy(src / f, tmp_path / f)
-    robot = pinflex.load(write_flex(tmp_path / "flex.toml", name).parent)
+    return pinflex.load(write_flex(tmp_path / "flex.toml", name).parent)
+
+
+@pytest.mark.parametrize("name", ["robot_delta", "5bar_linkage", "5bar_linkage_iso3d"])
+def test_models_of_others_bit_for_bit(name: str, tmp_path: Path) -> None:
+    # the Gepetto collection's models as they are, with our flex.toml
+    robot = _gepetto(tmp_path, name)
     poses = _poses(robot, 6, 0.1)
     for pose, got in zip(poses, solve_poses(robot, poses), strict=True):
         _same(got, _solved_alone(robot, pose))
@@ -297,6 +303,17 @@ def _walked(robot: pinflex.Robot, pose: dict[str, float], steps: int) -> FloatAr
     return q
 
 
+def _on_the_walks(robot: pinflex.Robot, poses: list[dict[str, float]],
+                  got: Sequence[object]) -> None:
+    """Each pose's joints where the path walked in 256 steps leaves them, within 1e-9 m."""
+    from pinflex.robot.branch import joint_origins
+
+    for pose, p in zip(poses, got, strict=True):
+        assert isinstance(p, Pose)
+        walked = joint_origins(robot, _walked(robot, pose, 256))
+        np.testing.assert_allclose(joint_origins(robot, p.q), walked, atol=1e-9)
+
+
 def test_far_poses_of_a_robot_with_free_motions_follow_the_path(
         tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     """The Gepetto Delta as it is: its loops leave it three free motions (the joint spheres
@@ -305,22 +322,14 @@ def test_far_poses_of_a_robot_with_free_motions_follow_the_path(
     0.6 rad (on a 12.5 cm robot; its first 4 frequencies 6-24 % off, 2026-12-25), where
     before the check skipped robots with free motions. Reference: the path walked in 256
     steps (one in 1024 steps ends within 1e-9 m of it)."""
-    from pinflex.robot.branch import joint_origins
-
-    src = require(THIRD_PARTY) / "robot_delta"
-    for f in ("robot.urdf", "robot.yaml"):
-        shutil.copy(src / f, tmp_path / f)
-    robot = pinflex.load(write_flex(tmp_path / "flex.toml", "robot_delta").parent)
+    robot = _gepetto(tmp_path, "robot_delta")
     poses = [{"mot1_rod1": a, "mot1_rod2": b}
              for a, b in [(0.0, -0.6), (0.3, -0.6), (0.3, -0.3), (0.0, 0.6), (0.3, 0.6),
                           (0.6, -0.3)]]
     with caplog.at_level("INFO", logger="pinflex.robot.branch"):
         got = solve_poses(robot, poses)
     assert caplog.text.count("another assembly branch") == 6
-    for pose, p in zip(poses, got, strict=True):
-        assert isinstance(p, Pose)
-        walked = joint_origins(robot, _walked(robot, pose, 256))
-        np.testing.assert_allclose(joint_origins(robot, p.q), walked, atol=1e-9)
+    _on_the_walks(robot, poses, got)
 
 
 def test_paths_start_from_the_loops_closed_not_from_the_urdf_zero(
@@ -331,21 +340,13 @@ def test_paths_start_from_the_loops_closed_not_from_the_urdf_zero(
     were right, and did not find the third's (its direct solve 0.86 m off, 98 %). Paths
     start from the actuators' zero closed (pinflex.robot.branch.start). Reference: the
     path walked in 256 steps from there (one in 1024 steps ends within 2e-12 m of it)."""
-    from pinflex.robot.branch import joint_origins
-
-    src = require(THIRD_PARTY) / "5bar_linkage"
-    for f in ("robot.urdf", "robot.yaml"):
-        shutil.copy(src / f, tmp_path / f)
-    robot = pinflex.load(write_flex(tmp_path / "flex.toml", "5bar_linkage").parent)
+    robot = _gepetto(tmp_path, "5bar_linkage")
     poses = [{"mot1": 0.5, "mot2": 0.66}, {"mot1": -0.75, "mot2": -0.6},
              {"mot1": 0.3, "mot2": 0.24}]
     with caplog.at_level("INFO", logger="pinflex.robot.branch"):
         got = solve_poses(robot, poses)
     assert caplog.text.count("another assembly branch") == 1
-    for pose, p in zip(poses, got, strict=True):
-        assert isinstance(p, Pose)
-        walked = joint_origins(robot, _walked(robot, pose, 256))
-        np.testing.assert_allclose(joint_origins(robot, p.q), walked, atol=1e-9)
+    _on_the_walks(robot, poses, got)
 
 
 def test_walks_that_never_agree_are_said(monkeypatch: pytest.MonkeyPatch,
@@ -389,10 +390,7 @@ def test_joints_compared_are_those_free_motions_leave_in_place(tmp_path: Path) -
     q = solve_pose(robot, {"mot1": 0.1}).q
     kept = [robot.model.names[int(j)] for j in _compared_joints(robot, [q]).nonzero()[0]]
     assert kept == ["universe", "mot1", "hip_1", "mot2", "hip_2"]
-    src = require(THIRD_PARTY) / "robot_delta"
-    for f in ("robot.urdf", "robot.yaml"):
-        shutil.copy(src / f, tmp_path / f)
-    delta = pinflex.load(write_flex(tmp_path / "flex.toml", "robot_delta").parent)
+    delta = _gepetto(tmp_path, "robot_delta")
     q = solve_pose(delta, {"mot1_rod1": 0.3, "mot1_rod2": -0.3}).q
     assert _compared_joints(delta, [q, pinflex.solve_pose(delta).q]).all()
     fivebar = pinflex.load("fivebar")
