@@ -349,6 +349,49 @@ def test_paths_start_from_the_loops_closed_not_from_the_urdf_zero(
     _on_the_walks(robot, poses, got)
 
 
+def _target_walked(robot: pinflex.Robot, target: Target, steps: int) -> FloatArray:
+    """The configuration at the end of the straight path of a target from where the
+    actuators' zero (its loops closed) puts its frame, in ``steps`` steps, each closed
+    from the last (warm starts: not checked again)."""
+    import pinocchio as pin
+
+    q = solve_pose(robot, {}).q
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    M = data.oMf[robot.model.getFrameId(target.frame)]
+    at = {"x": M.translation[0], "y": M.translation[1], "z": M.translation[2],
+          "yaw": pin.rpy.matrixToRpy(M.rotation)[2]}
+    for k in range(1, steps + 1):
+        values = {key: at[key] + (v - at[key]) * k / steps for key, v in target.values.items()}
+        q = solve_pose(robot, Target(target.frame, values), q0=q).q
+    return q
+
+
+def test_targets_follow_the_path_from_the_actuators_zero(tmp_path: Path) -> None:
+    """A target's Newton moves the actuators too. From the URDF zero it ended on another
+    configuration than the target's path from the actuators' zero: the Gepetto Delta's
+    effector (a model drawn with its loops open) at these three places, 0.5-3.2 cm (a
+    joint) away and the first 4 frequencies 18-77 % off, the first where the actuators'
+    zero itself puts it; the 3T1R's platform 0.59 m away, 96 % off (of 40 random targets,
+    28 of the Delta's 31 and 15 of the 3T1R's 37 with a clear reference, 2026-12-25).
+    Targets now start from the actuators' zero closed and are checked along their path
+    (pinflex.robot.branch). Reference: the path walked in 256 or 128 steps (walks in 128
+    and 512 steps end within 3e-13 m of each other)."""
+    from pinflex.robot.branch import joint_origins
+
+    delta = _gepetto(tmp_path, "robot_delta")
+    tri = pinflex.load("3t1r")
+    for robot, target, steps in [
+            (delta, Target("effector", {"y": 0.003, "z": -0.049}), 256),
+            (delta, Target("effector", {"y": 0.022, "z": -0.039}), 256),
+            (delta, Target("effector", {"y": -0.013, "z": -0.046}), 256),
+            (tri, Target("platform", {"x": 0.125, "y": -0.094, "z": -0.047, "yaw": -1.554}),
+             128)]:
+        got = solve_pose(robot, target)
+        walked = joint_origins(robot, _target_walked(robot, target, steps))
+        np.testing.assert_allclose(joint_origins(robot, got.q), walked, atol=1e-9)
+
+
 def test_walks_that_never_agree_are_said(monkeypatch: pytest.MonkeyPatch,
                                          caplog: pytest.LogCaptureFixture) -> None:
     """Where no two walks of a path agree (it passes where branches meet), the finest is
@@ -365,7 +408,7 @@ def test_walks_that_never_agree_are_said(monkeypatch: pytest.MonkeyPatch,
     wrong = _solved(robot, [pose], None, 200)[0]  # the direct solve, unchecked
     assert isinstance(wrong, Pose)
 
-    def walk(robot: pinflex.Robot, out: list[object], far: dict[int, int],
+    def walk(robot: pinflex.Robot, out: list[object], ways: object, far: dict[int, int],
              solve: object) -> dict[int, Pose]:
         # 4, 16, 64 steps: the drawn branch; 8, 32: the other
         return {i: dataclasses.replace(right if (n.bit_length() % 2) else wrong, name="custom")

@@ -1,4 +1,4 @@
-"""Assembly branches: a pose far from the URDF zero is checked against a path from it.
+"""Assembly branches: a pose far from the actuators' zero is checked against a path from it.
 
 A closed loop can close in more than one way (a five-bar's tip above or below its elbows,
 a Delta's elbows in or out). The damped Newton of :mod:`pinflex.robot.pose` starts every
@@ -19,6 +19,20 @@ no two walks agree, the path passes where branches meet (a singular configuratio
 finest walk's is taken, and a warning says so. A pose the path does not reach (it leaves
 the workspace on the way) keeps its direct configuration, unchecked, said at INFO level.
 The rest keep their direct configuration bit for bit.
+
+Targets (a frame's placement, :class:`~pinflex.robot.pose.Target`). Their Newton moves the
+actuators too: they start from the actuators' zero closed rather than the URDF zero, and
+are checked the same way along the straight path of their values from where the
+actuators' zero puts the frame (each angle the short way round), in steps of at most
+:data:`STEP` [rad] or that times the robot's size [m]. Measured on 40 random targets each
+(where motors within 0.8, 0.5 and 0.3 rad put the frame), against their path walked in
+1024 steps where one in 256 ends within 1 % of it: solved from the URDF zero, the
+Gepetto Delta's effector (y, z) was off at 28 of 31 (its first 4 frequencies up to 94 %
+off; the model is drawn open: even where the actuators' zero puts it, 18 %), the 3T1R's
+platform (x, y, z, yaw) at 15 of 37 (up to 216 %); now at none and 1. The five-bar's tool (x, y) and
+the 2-PRRR's platform: none before or after. The cost, on the 3T1R's targets: 9.5
+against 1.0 ms a target (the five-bar's 0.56 against 0.25, the 2-PRRR's 0.23 against
+0.16).
 
 Free motions. Where the loops leave free motions with the actuators held, two
 configurations are compared on the joints those motions move at neither: a path drifts
@@ -51,7 +65,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any, cast
 
@@ -98,16 +112,30 @@ def joint_origins(robot: Robot, q: FloatArray) -> FloatArray:
     return np.array([M.translation for M in data.oMi])
 
 
-def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float,
+Way = tuple[int, Callable[[int, int], Any]]
+"""A pose's path: its steps (1: none needed), and step ``k`` of ``n`` as a pose to solve
+(actuator values, or a target; step ``n`` the pose itself)."""
+
+
+def actuator_way(robot: Robot, values: Mapping[str, float], scale: float) -> Way:
+    """The straight path of these actuator values from their zero."""
+    def at(k: int, n: int) -> dict[str, float]:
+        # the last step is the pose's own values, not their k / n multiples (rounding)
+        return {j: v if k == n else v * k / n for j, v in values.items()}
+
+    return steps(robot, values, scale), at
+
+
+def on_the_path(robot: Robot, out: list[Any], ways: Mapping[int, Way], scale: float,
                 solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]],
                 compared: Callable[[FloatArray, FloatArray], NDArray[np.bool_]]) -> None:
-    """Check the far poses of ``out`` against paths from the URDF zero, in place.
+    """Check the far poses of ``out`` against paths from the actuators' zero, in place.
 
     Args:
         robot: the robot.
         out: solved poses (:class:`~pinflex.robot.pose.Pose`, or the error a pose raised);
             an entry on another branch than its path's is replaced by the path's.
-        which: the entries to check: Poses of actuator values solved from the URDF zero.
+        ways: the entries to check (poses solved from the URDF zero) and their paths.
         scale: the robot's size [m].
         solve: the poses' solver without this check (poses, a start for each: None,
             the URDF zero), as :func:`~pinflex.robot.pose.solve_poses`.
@@ -115,8 +143,8 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
             robot's free motions (its loops', its actuators held) move at neither, along
             which a path drifts (asked only where the two differ).
     """
-    far = {i: n for i in which if (n := steps(robot, out[i].actuated, scale)) > 1}
-    path = _walk(robot, out, far, solve)
+    far = {i: n for i, (n, _) in ways.items() if n > 1}
+    path = _walk(robot, out, ways, far, solve)
     # where a path leads elsewhere, it is walked again in half the steps until two agree
     pending = {i: far[i] for i, p in path.items() if not _decide(robot, out, i, p, scale,
                                                                   compared, taken=False)}
@@ -124,7 +152,7 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
         if not pending:
             break
         twice = {i: 2 * n for i, n in pending.items()}
-        finer = _walk(robot, out, twice, solve)
+        finer = _walk(robot, out, ways, twice, solve)
         for i in list(pending):
             if i not in finer:  # (said by _walk; the direct configuration kept)
                 del pending[i]
@@ -134,7 +162,7 @@ def on_the_path(robot: Robot, out: list[Any], which: Sequence[int], scale: float
             else:
                 path[i], pending[i] = finer[i], twice[i]
     for i, n in pending.items():
-        log.warning("pose %s: paths of its actuators from their zero in %d and %d steps "
+        log.warning("pose %s: paths from the actuators' zero in %d and %d steps "
                     "end on different assembly branches (joints up to %.3g m apart): the path "
                     "passes where branches meet (a singular configuration), and the branch "
                     "depends on how the robot got there; the finest path's is taken",
@@ -147,14 +175,13 @@ REFINE = 4
 steps each time, until two walks agree (the finest in :data:`STEP` / 16)."""
 
 
-def _walk(robot: Robot, out: list[Any], far: Mapping[int, int],
+def _walk(robot: Robot, out: list[Any], ways: Mapping[int, Way], far: Mapping[int, int],
           solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]]
           ) -> dict[int, Any]:
-    """The poses ``far`` (entry of ``out``: steps) solved along their paths, together.
+    """The poses ``far`` (entry of ``out``: steps) solved along their ``ways``, together.
 
-    Each step is closed from the last, the first from :func:`start`; the last is the
-    pose's own values, not their k / n multiples (rounding). A pose the path does not
-    reach is left out (said at INFO level).
+    Each step is closed from the last, the first from :func:`start`. A pose the path does
+    not reach is left out (said at INFO level).
     """
     if not far:
         return {}
@@ -162,14 +189,13 @@ def _walk(robot: Robot, out: list[Any], far: Mapping[int, int],
     path: dict[int, Any] = {}
     for k in range(1, max(far.values(), default=0) + 1):
         at = [i for i in q if far[i] >= k]
-        asked = [{j: v if k == far[i] else v * k / far[i] for j, v in out[i].actuated.items()}
-                 for i in at]
+        asked = [ways[i][1](k, far[i]) for i in at]
         for i, got in zip(at, solve(robot, asked, [q[i] for i in at]), strict=True):
             if isinstance(got, Exception):
                 del q[i]
                 path.pop(i, None)
-                log.info("pose %s: not reached along the straight path of its actuators from "
-                         "their zero in %d steps (%s): its assembly branch is not checked",
+                log.info("pose %s: not reached along its straight path from the actuators' "
+                         "zero in %d steps (%s): its assembly branch is not checked",
                          out[i].label, far[i], got)
             else:
                 q[i] = got.q
@@ -224,15 +250,15 @@ def _decide(robot: Robot, out: list[Any], i: int, path: Any, scale: float,
     if d[0] <= APART * scale:
         return True
     if d[1] <= APART * scale:
-        log.info("pose %s: the loop closed %.3g m away (a joint) from where the path of its "
-                 "actuators from their zero leads, all of it in joints the robot's free "
+        log.info("pose %s: the loop closed %.3g m away (a joint) from where the path from "
+                 "the actuators' zero leads, all of it in joints the robot's free "
                  "motions move (along which a path drifts): the direct configuration is "
                  "kept, and may be on another assembly branch", out[i].label, d[0])
         return True
     if not taken:
         return False
-    log.info("pose %s: the loop closed on another assembly branch than the path of its "
-             "actuators from their zero leads to (joints up to %.3g m apart): the path's "
+    log.info("pose %s: the loop closed on another assembly branch than the path from the "
+             "actuators' zero leads to (joints up to %.3g m apart): the path's "
              "configuration is taken", out[i].label, d[1])
     out[i] = replace(path, name=out[i].name)
     return True

@@ -11,9 +11,10 @@ error naming the pair.
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -22,7 +23,7 @@ from numpy.typing import NDArray
 from pinflex.core.rank import rank
 from pinflex.errors import ClosureError, ConfigError
 from pinflex.io.package import MAX_POSE
-from pinflex.robot.branch import on_the_path
+from pinflex.robot.branch import STEP, Way, actuator_way, on_the_path, start
 from pinflex.robot.closure import closure_gaps, loops
 from pinflex.robot.kinematics import neutral_data, scratch_data
 from pinflex.robot.limits import warn_outside_limits
@@ -254,7 +255,9 @@ def solve_pose(
         pose: a pose name from flex.toml, a dict {actuated joint: value [m or rad]}, a
             :class:`Target` (a frame's placement; actuators are then solved too), or None
             for flex.toml's default pose (else actuated joints at 0).
-        q0: starting configuration (default: the URDF zero configuration).
+        q0: starting configuration (default: the URDF zero configuration; for a target, the
+            actuators' zero with the loops closed). Given, the pose is not checked
+            against a path (:mod:`pinflex.robot.branch`).
         max_iter: Newton iterations.
 
     Raises:
@@ -283,28 +286,76 @@ def solve_poses(
     Args:
         robot: the robot.
         poses: as :func:`solve_pose`'s ``pose``, one per pose.
-        q0: a starting configuration per pose (None: the URDF zero configuration).
+        q0: a starting configuration per pose (None: as :func:`solve_pose`'s default).
         max_iter: Newton iterations.
 
     Returns:
         Per pose, in order, its :class:`Pose` or the error :func:`solve_pose` would
         raise for it.
     """
-    out = _solved(robot, poses, q0, max_iter)
+    def along(robot: Robot, asked: list[Mapping[str, float] | Target],
+              starts: list[FloatArray | None]) -> list[object]:
+        return list(_solved(robot, asked, starts, max_iter))  # not checked again
+
+    starts = list(q0) if q0 is not None else [None] * len(poses)
+    if any(isinstance(p, Target) and q is None for p, q in zip(poses, starts, strict=False)):
+        # a target from the actuators' zero closed: from the URDF zero its Newton moves
+        # the actuators too, and where the model is drawn open it can end on another
+        # working mode, at the very placement of the actuators' zero (the Gepetto Delta)
+        home = start(robot, along)
+        starts = [home if isinstance(p, Target) and q is None else q
+                  for p, q in zip(poses, starts, strict=False)]
+    out = _solved(robot, poses, starts, max_iter)
     # far from the URDF zero, the branch a path from it leads to (pinflex.robot.branch)
     which = [i for i, got in enumerate(out) if isinstance(got, Pose)
-             and (q0 is None or q0[i] is None) and not isinstance(poses[i], Target)]
+             and (q0 is None or q0[i] is None)]
     if which and robot.closures.pairs:  # (a robot without loops has one configuration)
-        def along(robot: Robot, asked: list[dict[str, float]],
-                  starts: list[FloatArray | None]) -> list[object]:
-            return list(_solved(robot, asked, starts, max_iter))  # not checked again
-
-        on_the_path(robot, out, which, _scale(robot), along,
+        scale = _scale(robot)
+        ways = {}
+        for i in which:
+            pose = poses[i]
+            ways[i] = _target_way(robot, pose, scale, along) if isinstance(pose, Target) \
+                else actuator_way(robot, cast("Pose", out[i]).actuated, scale)
+        on_the_path(robot, out, ways, scale, along,
                     lambda a, b: _compared_joints(robot, (a, b)))
     for got in out:  # the configurations returned, not those the path passed through
         if isinstance(got, Pose):
             warn_outside_limits(robot, got.q, got.label)
     return out
+
+
+def _target_way(robot: Robot, target: Target, scale: float,
+                solve: Callable[[Robot, list[Any], list[FloatArray | None]], list[Any]]
+                ) -> Way:
+    """The straight path of a target from where the actuators' zero puts its frame.
+
+    Its values go from the frame's there (the start of every path,
+    :func:`pinflex.robot.branch.start`) to the target's, each angle the short way round,
+    in steps of at most :data:`~pinflex.robot.branch.STEP` [rad] or that times the robot's
+    size [m]. One step (no check) where the loops do not close at the actuators' zero.
+    """
+    q = start(robot, solve)
+    if q is None:
+        return 1, lambda k, n: target
+    data = scratch_data(robot)
+    pin.forwardKinematics(robot.model, data, q)
+    M = pin.updateFramePlacement(robot.model, data, robot.frame_id(target.frame, "target"))
+    rpy = pin.rpy.matrixToRpy(M.rotation)
+    begin, delta = {}, {}
+    for k, key in enumerate(TARGET_KEYS):
+        if key in target.values:
+            begin[key] = float(M.translation[k] if k < 3 else rpy[k - 3])
+            d = float(target.values[key]) - begin[key]
+            delta[key] = d if k < 3 else float(np.angle(np.exp(1j * d)))
+    n = max([1, *(math.ceil(abs(d) / (STEP * (scale if key in "xyz" else 1.0)))
+                  for key, d in delta.items())])
+
+    def at(k: int, n: int) -> Target:
+        if k == n:
+            return target
+        return Target(target.frame, {key: begin[key] + delta[key] * k / n for key in delta})
+
+    return n, at
 
 
 def _solved(robot: Robot, poses: Sequence[str | Mapping[str, float] | Target | None],
