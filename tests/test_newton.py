@@ -317,18 +317,19 @@ def _on_the_walks(robot: pinflex.Robot, poses: list[dict[str, float]],
 def test_far_poses_of_a_robot_with_free_motions_follow_the_path(
         tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     """The Gepetto Delta as it is: its loops leave it three free motions (the joint spheres
-    spin), which move no joint. Its direct Newton from the URDF zero closed 1.1-12 cm (a
-    joint) away from the path of its motors at these six poses of a 5 x 5 grid within
-    0.6 rad (on a 12.5 cm robot; its first 4 frequencies 6-24 % off, 2026-12-25), where
-    before the check skipped robots with free motions. Reference: the path walked in 256
-    steps (one in 1024 steps ends within 1e-9 m of it)."""
+    spin), which move no joint. Its Newton from the URDF zero closed 1.1-12 cm (a joint)
+    away from the path of its motors at these six poses of a 5 x 5 grid within 0.6 rad (on
+    a 12.5 cm robot; its first 4 frequencies 6-24 % off, 2026-12-25), where the check
+    skipped robots with free motions. From the actuators' zero closed (now every pose's
+    start) at four, which the check now replaces. Reference: the path walked in 256 steps
+    (one in 1024 steps ends within 1e-9 m of it)."""
     robot = _gepetto(tmp_path, "robot_delta")
     poses = [{"mot1_rod1": a, "mot1_rod2": b}
              for a, b in [(0.0, -0.6), (0.3, -0.6), (0.3, -0.3), (0.0, 0.6), (0.3, 0.6),
                           (0.6, -0.3)]]
     with caplog.at_level("INFO", logger="pinflex.robot.branch"):
         got = solve_poses(robot, poses)
-    assert caplog.text.count("another assembly branch") == 6
+    assert caplog.text.count("another assembly branch") == 4
     _on_the_walks(robot, poses, got)
 
 
@@ -337,15 +338,17 @@ def test_paths_start_from_the_loops_closed_not_from_the_urdf_zero(
     """The Gepetto 5-bar is drawn with its loop open (1.6 rad and 0.15 m from closed). A
     path's first step closed from there ended with its tip on the other side (0.89 m
     away; the first 4 frequencies 56-62 % off) at the first two poses, whose direct solves
-    were right, and did not find the third's (its direct solve 0.86 m off, 98 %). Paths
-    start from the actuators' zero closed (pinflex.robot.branch.start). Reference: the
-    path walked in 256 steps from there (one in 1024 steps ends within 2e-12 m of it)."""
+    were right; the last two's direct solves were off too (0.86 m, 98-100 %), the last within
+    one step of the actuators' zero (no path checks it). Poses and paths now start from
+    the actuators' zero closed (pinflex.robot.branch.start), and all four are right at
+    once. Reference: the path walked in 256 steps from there (one in 1024
+    steps ends within 2e-12 m of it)."""
     robot = _gepetto(tmp_path, "5bar_linkage")
     poses = [{"mot1": 0.5, "mot2": 0.66}, {"mot1": -0.75, "mot2": -0.6},
-             {"mot1": 0.3, "mot2": 0.24}]
+             {"mot1": 0.3, "mot2": 0.24}, {"mot1": 0.24, "mot2": 0.18}]
     with caplog.at_level("INFO", logger="pinflex.robot.branch"):
         got = solve_poses(robot, poses)
-    assert caplog.text.count("another assembly branch") == 1
+    assert "another assembly branch" not in caplog.text
     _on_the_walks(robot, poses, got)
 
 

@@ -1,38 +1,42 @@
 """Assembly branches: a pose far from the actuators' zero is checked against a path from it.
 
 A closed loop can close in more than one way (a five-bar's tip above or below its elbows,
-a Delta's elbows in or out). The damped Newton of :mod:`pinflex.robot.pose` starts every
-pose from the URDF zero configuration, and far from it can land on another branch than
-the one the model is drawn in: with its motors turned by up to 0.8 rad, the bundled
-five-bar closed with its tip below the elbows at 9 of 289 poses of a grid, the 3T1R
-elsewhere at 2 of 40 random poses within 0.5 rad. The five-bar's first frequency was then
-36-37 % off that of the drawn branch (OpenSees' model of it, built from the closed form),
-another mode up to 66 %; the 3T1R's 22-25 % (2026-12-25).
+a Delta's elbows in or out). The damped Newton of :mod:`pinflex.robot.pose` solves every
+pose from one configuration, and far from it can land on another branch than the one the
+model is drawn in: with its motors turned by up to 0.8 rad, the bundled five-bar closed
+with its tip below the elbows at 9 of 289 poses of a grid, the 3T1R elsewhere at 2 of 40
+random poses within 0.5 rad. The five-bar's first frequency was then 36-37 % off that of
+the drawn branch (OpenSees' model of it, built from the closed form), another mode up to
+66 %; the 3T1R's 22-25 % (2026-12-25).
 
-So a pose more than one :data:`STEP` from the URDF zero (in any actuator) is solved
-again along the straight path of its actuators, in steps of at most :data:`STEP`, each
-closed from the last, the first from the actuators' zero closed (:func:`start`). Where
-the two configurations' joints lie more than :data:`APART` (times the robot's size)
-apart, the path is walked again in half the steps, until two walks agree (at most
-:data:`REFINE` times), and the pose's configuration is theirs (said at INFO level). Where
-no two walks agree, the path passes where branches meet (a singular configuration): the
-finest walk's is taken, and a warning says so. A pose the path does not reach (it leaves
-the workspace on the way) keeps its direct configuration, unchecked, said at INFO level.
-The rest keep their direct configuration bit for bit.
+That configuration is the actuators' zero with the loops closed (:func:`start`), not the
+URDF zero: a model may be drawn with its loops open, and from there even poses near it
+closed on another branch (the Gepetto 5-bar at 5 of 40 random poses within 0.25 rad of
+its motors, the first 4 frequencies up to 102 % off; the Delta at 1, 9 %; now none). On
+a model drawn closed (the bundled ones) the two are the same, bit for bit.
 
-Targets (a frame's placement, :class:`~pinflex.robot.pose.Target`). Their Newton moves the
-actuators too: they start from the actuators' zero closed rather than the URDF zero, and
-are checked the same way along the straight path of their values from where the
-actuators' zero puts the frame (each angle the short way round), in steps of at most
-:data:`STEP` [rad] or that times the robot's size [m]. Measured on 40 random targets each
-(where motors within 0.8, 0.5 and 0.3 rad put the frame), against their path walked in
-1024 steps where one in 256 ends within 1 % of it: solved from the URDF zero, the
-Gepetto Delta's effector (y, z) was off at 28 of 31 (its first 4 frequencies up to 94 %
-off; the model is drawn open: even where the actuators' zero puts it, 18 %), the 3T1R's
-platform (x, y, z, yaw) at 15 of 37 (up to 216 %); now at none and 1. The five-bar's tool (x, y) and
-the 2-PRRR's platform: none before or after. The cost, on the 3T1R's targets: 9.5
-against 1.0 ms a target (the five-bar's 0.56 against 0.25, the 2-PRRR's 0.23 against
-0.16).
+So a pose more than one :data:`STEP` from the actuators' zero (in any actuator) is
+solved again along the straight path of its actuators, in steps of at most :data:`STEP`,
+each closed from the last. Where the two configurations' joints lie more than
+:data:`APART` (times the robot's size) apart, the path is walked again in half the steps,
+until two walks agree (at most :data:`REFINE` times), and the pose's configuration is
+theirs (said at INFO level). Where no two walks agree, the path passes where branches
+meet (a singular configuration): the finest walk's is taken, and a warning says so. A
+pose the path does not reach (it leaves the workspace on the way) keeps its direct
+configuration, unchecked, said at INFO level. The rest keep their direct configuration
+bit for bit.
+
+Targets (a frame's placement, :class:`~pinflex.robot.pose.Target`): their Newton moves the
+actuators too. They are checked the same way, along the straight path of their values
+from where the actuators' zero puts the frame (each angle the short way round), in steps
+of at most :data:`STEP` [rad] or that times the robot's size [m]. Measured on 40 random
+targets each (where motors within 0.8, 0.5 and 0.3 rad put the frame), against their path
+walked in 1024 steps where one in 256 ends within 1 % of it: solved from the URDF zero,
+the Gepetto Delta's effector (y, z) was off at 28 of 31 (its first 4 frequencies up to
+94 % off; even where the actuators' zero puts it, 18 %), the 3T1R's platform (x, y, z,
+yaw) at 15 of 37 (up to 216 %); now at none and 1. The five-bar's tool (x, y) and the
+2-PRRR's platform: none before or after. The cost, on the 3T1R's targets: 9.5 against
+1.0 ms a target (the five-bar's 0.56 against 0.25, the 2-PRRR's 0.23 against 0.16).
 
 Free motions. Where the loops leave free motions with the actuators held, two
 configurations are compared on the joints those motions move at neither: a path drifts
@@ -47,8 +51,8 @@ where one in 256 steps ends within 1 % of it (a clear reference), joints more th
 of the robot's size off counted:
 
 - Gepetto Delta, 40 random poses within 0.8 rad (36 with a clear reference): 21 direct
-  solves off (the first 4 frequencies up to 51 %), 4 after the check; a 5 x 5 grid within
-  0.6 rad (22 clear): 9 off, 3 after.
+  solves from the URDF zero off (the first 4 frequencies up to 51 %), 3 after the check;
+  a 5 x 5 grid within 0.6 rad (22 clear): 9 off, 2 after.
 - Gepetto 5-bar, 40 random poses within 0.8 rad (all clear): 7 off (up to 98 %), 2 after;
   the 5 x 5 grid: 2 off (36 %), 2 after.
 - The bundled five-bar within 0.8 rad and 3T1R within 0.5 rad (40 random poses each, 40
@@ -83,7 +87,7 @@ STEP = 0.25
 """Largest step of the path [rad] for a revolute actuator; times the robot's size [m] for a
 prismatic one. At 0.1 fewer walks end on another branch than the fine paths while
 agreeing with the direct solve (so unchecked): of 40 random poses within 0.8 rad, the
-Gepetto Delta's 1 against 4, the Gepetto 5-bar's 2 against 2; but every pose beyond 0.1
+Gepetto Delta's 1 against 3, the Gepetto 5-bar's 2 against 2; but every pose beyond 0.1
 rad walks a path: the five-bar map's poses within 0.15 rad closed in 0.196 against 0.090
 ms a pose (2026-12-25)."""
 
@@ -93,7 +97,7 @@ APART = 0.01
 
 
 def steps(robot: Robot, values: Mapping[str, float], scale: float) -> int:
-    """Steps of the path from the URDF zero to these actuator values (1: none needed)."""
+    """Steps of the path from the actuators' zero to these values (1: none needed)."""
     sizes = cast("dict[str, float] | None", robot.cache.get(("branch steps", scale)))
     if sizes is None:  # found once: the poses of a map ask for each actuator
         sizes = {}
@@ -135,10 +139,10 @@ def on_the_path(robot: Robot, out: list[Any], ways: Mapping[int, Way], scale: fl
         robot: the robot.
         out: solved poses (:class:`~pinflex.robot.pose.Pose`, or the error a pose raised);
             an entry on another branch than its path's is replaced by the path's.
-        ways: the entries to check (poses solved from the URDF zero) and their paths.
+        ways: the entries to check (poses solved from :func:`start`) and their paths.
         scale: the robot's size [m].
         solve: the poses' solver without this check (poses, a start for each: None,
-            the URDF zero), as :func:`~pinflex.robot.pose.solve_poses`.
+            the URDF zero), as :func:`~pinflex.robot.pose.solve_poses` without it.
         compared: (n_joints,) the joints two configurations are compared on: those the
             robot's free motions (its loops', its actuators held) move at neither, along
             which a path drifts (asked only where the two differ).

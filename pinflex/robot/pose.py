@@ -255,9 +255,9 @@ def solve_pose(
         pose: a pose name from flex.toml, a dict {actuated joint: value [m or rad]}, a
             :class:`Target` (a frame's placement; actuators are then solved too), or None
             for flex.toml's default pose (else actuated joints at 0).
-        q0: starting configuration (default: the URDF zero configuration; for a target, the
-            actuators' zero with the loops closed). Given, the pose is not checked
-            against a path (:mod:`pinflex.robot.branch`).
+        q0: starting configuration (default: the actuators' zero with the loops closed
+            from the URDF zero; the URDF zero for a robot without loops). Given, the pose
+            is not checked against a path (:mod:`pinflex.robot.branch`).
         max_iter: Newton iterations.
 
     Raises:
@@ -298,15 +298,13 @@ def solve_poses(
         return list(_solved(robot, asked, starts, max_iter))  # not checked again
 
     starts = list(q0) if q0 is not None else [None] * len(poses)
-    if any(isinstance(p, Target) and q is None for p, q in zip(poses, starts, strict=False)):
-        # a target from the actuators' zero closed: from the URDF zero its Newton moves
-        # the actuators too, and where the model is drawn open it can end on another
-        # working mode, at the very placement of the actuators' zero (the Gepetto Delta)
+    if robot.closures.pairs and any(q is None for q in starts):
+        # from the actuators' zero closed, not the URDF zero: a model drawn with its loops
+        # open closed from there on another branch (pinflex.robot.branch.start)
         home = start(robot, along)
-        starts = [home if isinstance(p, Target) and q is None else q
-                  for p, q in zip(poses, starts, strict=False)]
+        starts = [home if q is None else q for q in starts]
     out = _solved(robot, poses, starts, max_iter)
-    # far from the URDF zero, the branch a path from it leads to (pinflex.robot.branch)
+    # far from the actuators' zero, the branch a path from it leads to (pinflex.robot.branch)
     which = [i for i, got in enumerate(out) if isinstance(got, Pose)
              and (q0 is None or q0[i] is None)]
     if which and robot.closures.pairs:  # (a robot without loops has one configuration)
