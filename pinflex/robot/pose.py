@@ -345,7 +345,7 @@ def _target_way(robot: Robot, target: Target, scale: float,
             begin[key] = float(M.translation[k] if k < 3 else rpy[k - 3])
             d = float(target.values[key]) - begin[key]
             delta[key] = d if k < 3 else float(np.angle(np.exp(1j * d)))
-    n = max([1, *(math.ceil(abs(d) / (STEP * (scale if key in "xyz" else 1.0)))
+    n = max([1, *(math.ceil(abs(d) / (STEP * (scale if key in ("x", "y", "z") else 1.0)))
                   for key, d in delta.items())])
 
     def at(k: int, n: int) -> Target:
@@ -532,7 +532,7 @@ def _compared_joints(robot: Robot, qs: Sequence[FloatArray]) -> NDArray[np.bool_
 
 
 def _held(robot: Robot) -> NDArray[np.bool_]:
-    """(nv,) the actuators' velocities."""
+    """(nv,) True at the actuators' velocities."""
     held = np.zeros(robot.model.nv, dtype=bool)
     for _, _, _, _, iv, nv in _actuators(robot):
         held[iv : iv + nv] = True
