@@ -287,6 +287,18 @@ def test_warm_start_fallback_is_logged(caplog) -> None:
     assert any("another assembly branch" in r.getMessage() for r in caplog.records)
 
 
+def test_misspelt_frame_names_the_close_ones(capsys) -> None:
+    """A frame name one letter off is answered with the frames it is close to (difflib),
+    one nowhere near with the first frames; exit 2, one line."""
+    rc, _, err = cli(capsys, "modes", "3t1r", "-n", "1", "--target", "platfrm:x=0.1")
+    assert rc == 2
+    assert err == ("pinflex: error: target: frame 'platfrm' is not in robot.urdf (did you "
+                   "mean 'platform' or 'platform_D4' or 'platform_D3'?)\n")
+    rc, _, err = cli(capsys, "modes", "3t1r", "-n", "1", "--target", "zzz:x=0.1")
+    assert rc == 2
+    assert "frame 'zzz' is not in robot.urdf (frames include: bar_a_1, " in err
+
+
 def test_pose_outside_urdf_limits_warns(capsys) -> None:
     rc, _, err = cli(capsys, "modes", "2prrr", "-n", "1", "--pose", "mot1=0.7")
     assert rc == 0

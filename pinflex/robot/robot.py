@@ -7,6 +7,7 @@ the per-link facts Pinocchio merges away; :mod:`pinflex.io.package` reads the si
 
 from __future__ import annotations
 
+import difflib
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -84,6 +85,10 @@ class Robot:
             if self.model.existFrame(name, ftype):
                 cache[name] = int(self.model.getFrameId(name, ftype))
                 return cache[name]
+        close = difflib.get_close_matches(name, list(self.frame_link), n=3)
+        if close:
+            raise ModelError(f"{where}: frame {name!r} is not in {self.urdf.path.name} "
+                             f"(did you mean {' or '.join(map(repr, close))}?)")
         near = sorted(self.frame_link)[:8]
         raise ModelError(
             f"{where}: frame {name!r} is not in {self.urdf.path.name} (frames include: "
