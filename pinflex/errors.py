@@ -7,6 +7,9 @@ the valid values. The command line prints that line and exits with status 2.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 
 class PinflexError(Exception):
     """Base class of every error pinflex raises on bad input or an unanalysable model."""
@@ -34,3 +37,18 @@ class AnalysisError(PinflexError):
 
 class MissingExtraError(PinflexError):
     """An optional dependency is not installed; the message gives the install command."""
+
+
+def choices(name: str, valid: Iterable[str], what: str, shown: int = 8) -> str:
+    """The valid values an error names after an unknown ``name``, in parentheses.
+
+    Those close to it (``difflib``: a misspelling) where there are some, else the first
+    ``shown`` of ``valid`` under ``what``: ``(did you mean 'platform'?)``, ``(joints: a, b,
+    ...)``.
+    """
+    valid = list(valid)
+    close = difflib.get_close_matches(name, valid, n=3)
+    if close:
+        return f"(did you mean {' or '.join(map(repr, close))}?)"
+    more = ", ..." if len(valid) > shown else ""
+    return f"({what}: {', '.join(valid[:shown])}{more})"

@@ -288,8 +288,8 @@ def test_warm_start_fallback_is_logged(caplog) -> None:
 
 
 def test_misspelt_frame_names_the_close_ones(capsys) -> None:
-    """A frame name one letter off is answered with the frames it is close to (difflib),
-    one nowhere near with the first frames; exit 2, one line."""
+    """A frame or joint name one letter off is answered with those it is close to
+    (difflib), one nowhere near with the first of them; exit 2, one line."""
     rc, _, err = cli(capsys, "modes", "3t1r", "-n", "1", "--target", "platfrm:x=0.1")
     assert rc == 2
     assert err == ("pinflex: error: target: frame 'platfrm' is not in robot.urdf (did you "
@@ -297,6 +297,11 @@ def test_misspelt_frame_names_the_close_ones(capsys) -> None:
     rc, _, err = cli(capsys, "modes", "3t1r", "-n", "1", "--target", "zzz:x=0.1")
     assert rc == 2
     assert "frame 'zzz' is not in robot.urdf (frames include: bar_a_1, " in err
+    # a joint the same way
+    rc, _, err = cli(capsys, "modes", "3t1r", "-n", "1", "--stiffness", "mot_1=locked")
+    assert rc == 2
+    assert err == ("pinflex: error: stiffness: 'mot_1' is not a moving joint of robot.urdf "
+                   "(did you mean 'mot1' or 'mp_1' or 'mot4'?)\n")
 
 
 def test_pose_outside_urdf_limits_warns(capsys) -> None:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pinflex.errors import ConfigError, InputFileError, MissingExtraError, ModelError
+from pinflex.errors import ConfigError, InputFileError, MissingExtraError, ModelError, choices
 from pinflex.io.package import Closures, read_flex
 from pinflex.io.urdf import JointInfo, LinkInfo, UrdfInfo
 from pinflex.robot.robot import Robot, build_robot
@@ -119,7 +119,7 @@ def _joint_name(model: pin.Model, j: str | int, where: str) -> str:
         return str(model.names[int(j)])
     if not isinstance(j, str) or not model.existJointName(j) or j == "universe":
         raise ConfigError(f"{where}: actuated joint {j!r} is not a moving joint of the model "
-                          f"(joints: {', '.join(list(model.names)[1:9])}, ...)")
+                          f"{choices(str(j), list(model.names)[1:], 'joints')}")
     return j
 
 

@@ -19,7 +19,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from pinflex.core.structure import GROUND
-from pinflex.errors import ConfigError, ModelError
+from pinflex.errors import ConfigError, ModelError, choices
 from pinflex.options import LOCKED, Options
 from pinflex.robot.kinematics import neutral_data
 from pinflex.robot.robot import Robot
@@ -159,7 +159,8 @@ def plan(robot: Robot, opts: Options) -> Plan:
     extra = opts.joint_stiffness
     for jn in extra:
         if not model.existJointName(jn):
-            raise ConfigError(f"stiffness: {jn!r} is not a moving joint of {info.path.name}")
+            raise ConfigError(f"stiffness: {jn!r} is not a moving joint of {info.path.name} "
+                              f"{choices(jn, model.names[1:], 'moving joints')}")
     rows: dict[tuple[str, int], int] = {}
 
     def row(what: str, ident: int) -> int:

@@ -7,7 +7,6 @@ the per-link facts Pinocchio merges away; :mod:`pinflex.io.package` reads the si
 
 from __future__ import annotations
 
-import difflib
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -17,7 +16,7 @@ from typing import Any
 import pinocchio as pin
 
 from pinflex.core.cache import BoundedCache
-from pinflex.errors import ConfigError, InputFileError, ModelError
+from pinflex.errors import ConfigError, InputFileError, ModelError, choices
 from pinflex.io.package import Closures, FlexConfig, read_closures, read_flex
 from pinflex.io.urdf import UrdfInfo
 from pinflex.io.urdf_cache import read_urdf_cached
@@ -68,7 +67,8 @@ class Robot:
     def joint_id(self, name: str) -> int:
         """Pinocchio joint index of a (non-fixed) URDF joint."""
         if not self.model.existJointName(name):
-            raise ModelError(f"joint {name!r} is not a moving joint of {self.urdf.path.name}")
+            raise ModelError(f"joint {name!r} is not a moving joint of {self.urdf.path.name} "
+                             f"{choices(name, self.model.names[1:], 'moving joints')}")
         return int(self.model.getJointId(name))
 
     def frame_id(self, name: str, where: str) -> int:
@@ -85,15 +85,8 @@ class Robot:
             if self.model.existFrame(name, ftype):
                 cache[name] = int(self.model.getFrameId(name, ftype))
                 return cache[name]
-        close = difflib.get_close_matches(name, list(self.frame_link), n=3)
-        if close:
-            raise ModelError(f"{where}: frame {name!r} is not in {self.urdf.path.name} "
-                             f"(did you mean {' or '.join(map(repr, close))}?)")
-        near = sorted(self.frame_link)[:8]
-        raise ModelError(
-            f"{where}: frame {name!r} is not in {self.urdf.path.name} (frames include: "
-            f"{', '.join(near)}, ...)"
-        )
+        raise ModelError(f"{where}: frame {name!r} is not in {self.urdf.path.name} "
+                         f"{choices(name, sorted(self.frame_link), 'frames include')}")
 
 
 def _resolve(
@@ -249,14 +242,15 @@ def _check_names(r: Robot) -> None:
     for m in cl.actuated:
         if not r.model.existJointName(m):
             raise ConfigError(
-                f"{cl.source}: name_mot {m!r} is not a moving joint of {r.urdf.path.name}"
+                f"{cl.source}: name_mot {m!r} is not a moving joint of {r.urdf.path.name} "
+                f"{choices(m, r.model.names[1:], 'moving joints')}"
             )
     moving = [n for n in r.model.names[1:]]
     for ln in fx.links:
         if ln not in r.urdf.links:
             raise ConfigError(
                 f"{fx.source}: links.{ln}: no link {ln!r} in {r.urdf.path.name} "
-                f"(links: {', '.join(list(r.urdf.links)[:10])})"
+                f"{choices(ln, list(r.urdf.links), 'links', shown=10)}"
             )
         if ln == r.urdf.root and not fx.links[ln].rigid:
             raise ConfigError(
@@ -296,7 +290,8 @@ def _replace_joints(model: pin.Model, replace: dict[str, str], source: str) -> p
     """Rebuild the model with some joints replaced (``joint_name`` / ``joint_type``)."""
     for jn, jt in replace.items():
         if not model.existJointName(jn):
-            raise ConfigError(f"{source}: joint_name {jn!r} is not a moving joint of the URDF")
+            raise ConfigError(f"{source}: joint_name {jn!r} is not a moving joint of the URDF "
+                              f"{choices(jn, model.names[1:], 'moving joints')}")
         if jt not in _REPLACEMENTS:
             raise ConfigError(
                 f"{source}: joint_type {jt!r} is unknown; valid: {', '.join(_REPLACEMENTS)}"
